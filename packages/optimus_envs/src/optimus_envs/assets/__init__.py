@@ -1,0 +1,1 @@
+"""Robot asset files: where they live and how their visual meshes are prepared."""

@@ -1,0 +1,1 @@
+"""Arm controllers (action -> joint targets), the joint servo, and the binary gripper."""

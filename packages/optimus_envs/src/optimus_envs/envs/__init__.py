@@ -1,0 +1,1 @@
+"""Registered environment classes, one per task family."""

@@ -1,0 +1,64 @@
+"""Register every Optimus environment with Gymnasium under the ``Optimus/`` namespace."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+
+NAMESPACE = "Optimus"
+
+
+@dataclass(frozen=True)
+class EnvRegistration:
+    """One registered id: entry point, fixed kwargs and episode limit."""
+
+    name: str
+    entry_point: str
+    max_episode_steps: int
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def env_id(self) -> str:
+        return f"{NAMESPACE}/{self.name}-v0"
+
+
+# Episode limits are provisional: the oracle-driven scripted demo needs at most about 45,
+# 85, 130, 170 and 85 steps on these tasks; the limits leave room for the slower,
+# velocity-limited TAMP expert, whose measured demo lengths set them (about 1.5x the
+# longest) once it lands.
+REGISTRATIONS: tuple[EnvRegistration, ...] = (
+    EnvRegistration("Stack", "optimus_envs.envs.stack:StackEnv", 300, {"num_blocks": 2}),
+    EnvRegistration("StackThree", "optimus_envs.envs.stack:StackEnv", 500, {"num_blocks": 3}),
+    EnvRegistration("StackFour", "optimus_envs.envs.stack:StackEnv", 700, {"num_blocks": 4}),
+    EnvRegistration("StackFive", "optimus_envs.envs.stack:StackEnv", 900, {"num_blocks": 5}),
+    EnvRegistration("StackAdapt", "optimus_envs.envs.stack:StackAdaptEnv", 500, {"num_blocks": 2}),
+)
+
+ENV_IDS: tuple[str, ...] = tuple(r.env_id for r in REGISTRATIONS)
+
+
+class UnknownEnvIdError(gym.error.NameNotFound, ValueError):
+    """An ``Optimus/...`` id that is not registered."""
+
+
+def register_envs() -> None:
+    """Register all ids; safe to call more than once."""
+    for registration in REGISTRATIONS:
+        if registration.env_id in gym.registry:
+            continue
+        gym.register(
+            id=registration.env_id,
+            entry_point=registration.entry_point,
+            max_episode_steps=registration.max_episode_steps,
+            kwargs=dict(registration.kwargs),
+        )
+
+
+def make(env_id: str, **kwargs: Any) -> gym.Env:
+    """``gymnasium.make`` that names every valid id when ``env_id`` is unknown."""
+    if env_id not in ENV_IDS:
+        valid = "\n  ".join(ENV_IDS)
+        raise UnknownEnvIdError(f"Unknown environment id {env_id!r}. Valid ids:\n  {valid}")
+    return gym.make(env_id, **kwargs)

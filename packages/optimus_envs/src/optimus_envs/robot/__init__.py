@@ -1,0 +1,1 @@
+"""The Franka Panda as a MuJoCo model."""

@@ -1,0 +1,90 @@
+"""The interface every task implements; the env turns a task into a Gymnasium environment."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from optimus_envs.scene.elements import BoxObjectSpec, FixedBoxSpec
+from optimus_envs.world_state import Fact
+
+
+@dataclass(frozen=True)
+class ObjectPlacement:
+    """Where an object starts: its centre position and a yaw about world z (rad)."""
+
+    position: tuple[float, float, float]
+    yaw: float
+
+    def quaternion(self) -> np.ndarray:
+        return np.array([np.cos(self.yaw / 2), 0.0, 0.0, np.sin(self.yaw / 2)])
+
+
+class Task(ABC):
+    """A manipulation task: its scene content, initial-state distribution and goal.
+
+    Success is never coded per task: the env checks the goal facts physically with
+    :func:`optimus_envs.tasks.predicates.goal_reached`, so the TAMP expert can solve any task
+    from :meth:`goal` alone.
+    """
+
+    #: Short task name, used in ``WorldState.task`` and dataset metadata.
+    name: str
+    #: Camera names observed by default (the paper's choice for this task).
+    default_cameras: tuple[str, ...]
+
+    @property
+    @abstractmethod
+    def objects(self) -> tuple[BoxObjectSpec, ...]:
+        """Movable objects, in the fixed order of ``environment_state``."""
+
+    @property
+    @abstractmethod
+    def surfaces(self) -> tuple[FixedBoxSpec, ...]:
+        """Static support surfaces (the table first)."""
+
+    @abstractmethod
+    def goal(self) -> tuple[Fact, ...]:
+        """The symbolic goal, e.g. ``(("On", "cube_1", "cube_0"),)``."""
+
+    @abstractmethod
+    def sample_placements(self, rng: np.random.Generator) -> dict[str, ObjectPlacement]:
+        """Initial object placements for one episode, drawn from ``rng`` only."""
+
+    @property
+    @abstractmethod
+    def instruction(self) -> str:
+        """A natural-language task string (stored with every dataset frame)."""
+
+
+def sample_separated_positions(
+    rng: np.random.Generator,
+    radii: list[float],
+    regions: list[tuple[float, float, float, float]],
+    clearance: float = 0.01,
+    max_tries: int = 10_000,
+) -> list[tuple[float, float]]:
+    """Uniform xy positions, one per radius, each in its region ``(x0, x1, y0, y1)``.
+
+    Footprints (discs of the given radii plus ``clearance``) never overlap. Rejection
+    sampling restarts the whole set, so the result is exactly uniform over valid layouts.
+    """
+    for _ in range(max_tries):
+        points: list[tuple[float, float]] = []
+        for radius, (x0, x1, y0, y1) in zip(radii, regions, strict=True):
+            x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
+            if all(
+                np.hypot(x - px, y - py) >= radius + pr + clearance
+                for (px, py), pr in zip(points, radii, strict=False)
+            ):
+                points.append((float(x), float(y)))
+            else:
+                break
+        if len(points) == len(radii):
+            return points
+    raise RuntimeError(
+        f"Could not place {len(radii)} objects without overlap in {max_tries} tries; "
+        "the sampling regions are too small for these objects."
+    )

@@ -1,0 +1,1 @@
+"""Thin ``optimus`` command line: every subcommand delegates to a workspace package."""

@@ -1,0 +1,26 @@
+"""Shared fixtures. Rendering is headless EGL and nothing may reach a model hub."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import optimus_envs  # noqa: F401
+
+
+@pytest.fixture
+def stack_state_env():
+    env = gym.make("Optimus/Stack-v0", obs_type="state")
+    yield env
+    env.close()
+
+
+def hold_action(env) -> np.ndarray:
+    """Zero motion with the gripper open."""
+    action = np.zeros(env.action_space.shape, np.float32)
+    action[-1] = -1.0
+    return action

@@ -1,0 +1,51 @@
+import gymnasium as gym
+import pytest
+
+import optimus_envs
+from optimus_envs.registration import REGISTRATIONS
+
+
+def test_all_paper_stack_ids_are_registered():
+    expected = {
+        "Optimus/Stack-v0",
+        "Optimus/StackThree-v0",
+        "Optimus/StackFour-v0",
+        "Optimus/StackFive-v0",
+        "Optimus/StackAdapt-v0",
+    }
+    assert expected <= set(optimus_envs.ENV_IDS)
+    for env_id in expected:
+        assert env_id in gym.registry
+
+
+def test_episode_limits_grow_with_task_length():
+    limits = {r.name: r.max_episode_steps for r in REGISTRATIONS}
+    assert limits["Stack"] < limits["StackThree"] < limits["StackFour"] < limits["StackFive"]
+    assert gym.spec("Optimus/Stack-v0").max_episode_steps == limits["Stack"]
+
+
+def test_unknown_id_lists_every_valid_id():
+    with pytest.raises(optimus_envs.UnknownEnvIdError) as error:
+        optimus_envs.make("Optimus/Stak-v0")
+    for env_id in optimus_envs.ENV_IDS:
+        assert env_id in str(error.value)
+
+
+def test_unknown_id_through_gymnasium_also_fails():
+    with pytest.raises(gym.error.NameNotFound):
+        gym.make("Optimus/Stak-v0")
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"obs_type": "rgb"}, "obs_type"),
+        ({"control_mode": "osc"}, "control_mode"),
+        ({"camera_names": ["front", "ceiling"]}, "ceiling"),
+        ({"render_mode": "rgbd_tuple"}, "render_mode"),
+        ({"image_size": 0}, "image_size"),
+    ],
+)
+def test_bad_constructor_arguments_fail_early(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gym.make("Optimus/Stack-v0", **kwargs)
