@@ -46,6 +46,7 @@ def test_unknown_id_through_gymnasium_also_fails():
         ({"image_size": 0}, "image_size"),
     ],
 )
+@pytest.mark.filterwarnings("ignore:.*render_mode:UserWarning")
 def test_bad_constructor_arguments_fail_early(kwargs, message):
     with pytest.raises(ValueError, match=message):
         gym.make("Optimus/Stack-v0", **kwargs)
