@@ -1,13 +1,22 @@
 """Optimus environments: MuJoCo Gymnasium tasks with a Franka Panda.
 
 Importing this package registers ``Optimus/<Task>-v0`` ids with Gymnasium and, when
-``MUJOCO_GL`` is unset, selects headless EGL rendering (it must be chosen before MuJoCo is
-first imported).
+``MUJOCO_GL`` is unset, selects headless EGL rendering (MuJoCo reads it when first
+imported, so a warning says when that already happened).
 """
 
 import os
+import sys
+import warnings
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+if "MUJOCO_GL" not in os.environ:
+    if "mujoco" in sys.modules:
+        warnings.warn(
+            "mujoco was imported before optimus_envs with MUJOCO_GL unset, so it may have "
+            "picked a windowed GL backend; set MUJOCO_GL=egl or import optimus_envs first.",
+            stacklevel=2,
+        )
+    os.environ["MUJOCO_GL"] = "egl"
 
 from optimus_envs.assets.panda_files import MissingAssetError, panda_urdf_path
 from optimus_envs.env import OptimusEnv, PhysicsDivergedError
