@@ -99,3 +99,14 @@ def test_attached_object_follows_the_hand(env):
     world.set_arm_q(HOME_ARM_QPOS)
     assert world.attached_object is None
     assert np.linalg.norm(world.object_pose("cube_1").position - grasp.position) > 0.05
+
+
+def test_collision_queries_can_be_limited_to_some_entities(env):
+    world = env.collision_world()
+    # Push cube_1 into cube_0: a collision, but not one that involves the robot.
+    pose = world.object_pose("cube_0")
+    world.set_object_pose("cube_1", pose.position + np.array([0.03, 0, 0]), pose.quaternion)
+    assert world.in_collision()
+    robot = world.entity_ids(world.robot_entities)
+    assert not world.in_collision(involving=robot)
+    assert world.in_collision(involving=world.entity_ids(["cube_1"]))

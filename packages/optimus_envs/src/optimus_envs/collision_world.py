@@ -123,13 +123,26 @@ class CollisionWorld:
             for (a, b), d in zip(geoms, dist, strict=True)
         ]
 
+    def entity_ids(self, names: Iterable[str]) -> np.ndarray:
+        """Integer ids of entities, for :meth:`in_collision`'s ``involving``."""
+        try:
+            return np.array([self._entity_id[n] for n in names], dtype=np.int64)
+        except KeyError as error:
+            raise KeyError(f"No entity {error}; have {self.entity_names}.") from None
+
     def in_collision(
-        self, allowed: Iterable[tuple[str, str]] = (), penetration_tolerance: float = 1e-4
+        self,
+        allowed: Iterable[tuple[str, str]] = (),
+        penetration_tolerance: float = 1e-4,
+        involving: np.ndarray | None = None,
     ) -> bool:
         """Whether any pair not in ``allowed`` penetrates deeper than the tolerance.
 
         ``allowed`` names entity pairs in either order, for example the held object and the
-        fingers, or an object and the surface it rests on.
+        fingers, or an object and the surface it rests on. ``involving`` (ids from
+        :meth:`entity_ids`) restricts the check to pairs with at least one of those
+        entities, e.g. the robot and the held object, so that objects resting on each
+        other never count.
         """
         mujoco.mj_collision(self.model, self.data)
         n = self.data.ncon
@@ -140,6 +153,8 @@ class CollisionWorld:
         entity_a = self._entity_of_geom[geoms[:, 0]]
         entity_b = self._entity_of_geom[geoms[:, 1]]
         colliding = dist < -penetration_tolerance
+        if involving is not None:
+            colliding &= np.isin(entity_a, involving) | np.isin(entity_b, involving)
         for name_a, name_b in allowed:
             a, b = self._entity_id[name_a], self._entity_id[name_b]
             colliding &= ~(
