@@ -362,6 +362,27 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         mujoco.mj_fwdPosition(self.model, self.data)
         self._has_reset = True
 
+    @property
+    def controller(self) -> EEDeltaPoseController | JointDeltaPositionController:
+        """The arm controller of ``control_mode`` (its scales convert actions to motion)."""
+        return self._controller
+
+    # --- controller reference (for experts that replay planned trajectories) ------------
+    def control_reference(self) -> np.ndarray:
+        """What the next action's delta is applied to.
+
+        ``ee_delta_pose``: the 4x4 TCP reference pose; ``joint_delta_position``: the seven
+        reference joint positions. Deltas are anchored on this (the previous target, kept
+        near the measured state), so an expert that computes its action from it makes the
+        reference follow its trajectory exactly.
+        """
+        self._require_reset("control_reference()")
+        q_measured = self.data.qpos[self.index.arm_qpos].copy()
+        reference = self._servo.target
+        if isinstance(self._controller, EEDeltaPoseController):
+            return self._controller.reference_pose(q_measured, reference).as_matrix()
+        return self._controller.reference_joints(q_measured, reference)
+
     # --- planner hooks ----------------------------------------------------------------
     def oracle(self) -> WorldState:
         """The privileged world state (robot, objects, surfaces, goal) for planners."""

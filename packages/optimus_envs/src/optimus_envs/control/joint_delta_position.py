@@ -29,8 +29,12 @@ class JointDeltaPositionController:
         self.max_step = np.asarray(velocity_limits, float) * control_dt
         self.max_lead = max_lead
 
+    def reference_joints(self, q_measured: np.ndarray, q_reference: np.ndarray) -> np.ndarray:
+        """The previous target, pulled to within ``max_lead`` of the measured joints."""
+        return np.clip(q_reference, q_measured - self.max_lead, q_measured + self.max_lead)
+
     def arm_targets(
         self, q_measured: np.ndarray, q_reference: np.ndarray, action: np.ndarray
     ) -> np.ndarray:
-        reference = np.clip(q_reference, q_measured - self.max_lead, q_measured + self.max_lead)
+        reference = self.reference_joints(q_measured, q_reference)
         return np.clip(reference + action[:7] * self.max_step, self.lower, self.upper)

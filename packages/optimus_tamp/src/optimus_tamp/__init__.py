@@ -1,0 +1,1 @@
+"""Optimus TAMP expert."""

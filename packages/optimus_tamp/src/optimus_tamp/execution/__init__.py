@@ -1,0 +1,1 @@
+"""Executing TAMP plans in the env: the TampExpert wrapper."""

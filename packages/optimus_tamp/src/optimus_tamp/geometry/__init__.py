@@ -1,0 +1,1 @@
+"""Geometry for the streams: kinematics, grasps, placements, collisions, motions, timing."""

@@ -1,0 +1,1 @@
+"""The TAMP solver: optimistic problems, skeleton binding and the anytime loop."""

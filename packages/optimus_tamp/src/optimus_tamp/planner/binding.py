@@ -1,0 +1,299 @@
+"""Bind a plan skeleton: turn its optimistic objects into grasps, poses and trajectories.
+
+The skeleton's manipulation steps are bound in plan order by depth-first search with
+chronological backtracking. Each step enumerates candidates from its streams (grasps in
+preference order, sampled placements, IK with straight-line approach and retreat), each
+checked against the scene *as the plan has left it*; a candidate also needs a motion from
+the previous configuration (RRTConnect). When a step runs out of candidates the search
+backtracks to the previous step's next candidate. Steps that fail report the stream
+instances responsible, which the solver then penalises or disables.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from itertools import pairwise
+
+import numpy as np
+
+from optimus_tamp.geometry.collision import GRASP_CONTACT_BODIES, CollisionChecker
+from optimus_tamp.geometry.grasps import Grasp, box_grasps, rank_grasps
+from optimus_tamp.geometry.motion import plan_motion
+from optimus_tamp.geometry.placements import placement_poses
+from optimus_tamp.geometry.timing import shortcut
+from optimus_tamp.geometry.transforms import matrix_to_quat
+from optimus_tamp.planner.config import SolverConfig
+from optimus_tamp.planner.optimistic import OptimisticProblem, StreamKey
+from optimus_tamp.planner.scene import PlanningScene, SceneState
+from optimus_tamp.symbolic.grounding import GroundAction
+
+
+@dataclass(frozen=True)
+class ManipulationStep:
+    """A pick or place and the move that precedes it."""
+
+    action: GroundAction
+    move: GroundAction | None
+
+    @property
+    def kind(self) -> str:
+        return self.action.name
+
+    @property
+    def obj(self) -> str:
+        return self.action.arguments[0]
+
+    def argument(self, role: str) -> str:
+        roles = {"pick": ("o", "p", "g", "q"), "place": ("o", "p", "r", "pr", "g", "q")}
+        return self.action.arguments[roles[self.kind].index(role)]
+
+
+@dataclass(frozen=True)
+class BoundStep:
+    step: ManipulationStep
+    motion_path: list[np.ndarray]  # previous configuration -> approach configuration
+    approach_path: list[np.ndarray]  # approach configuration -> grasp/release configuration
+    grasp: Grasp
+    object_pose: np.ndarray  # where the object is picked from or placed at
+
+
+@dataclass
+class BindingResult:
+    steps: list[BoundStep] | None
+    failed: list[StreamKey] = field(default_factory=list)
+    reason: str = ""
+    candidates_tried: int = 0
+
+    @property
+    def cost(self) -> float:
+        assert self.steps is not None
+        length = 0.0
+        for bound in self.steps:
+            for path in (bound.motion_path, bound.approach_path, bound.approach_path):
+                length += sum(np.abs(b - a).max() for a, b in pairwise(path))
+        return length + len(self.steps)
+
+
+@dataclass
+class _Candidate:
+    grasp: Grasp
+    object_pose: np.ndarray
+    approach_path: list[np.ndarray]
+
+
+def split_skeleton(plan: tuple[GroundAction, ...]) -> list[ManipulationStep]:
+    steps, move = [], None
+    for action in plan:
+        if action.name.startswith("move"):
+            move = action
+        elif action.name in ("pick", "place"):
+            steps.append(ManipulationStep(action, move))
+            move = None
+        else:
+            raise ValueError(f"The binder does not know action {action.name!r}.")
+    return steps
+
+
+class SkeletonBinder:
+    """Binds skeletons of one optimistic problem in one planning scene."""
+
+    def __init__(
+        self,
+        scene: PlanningScene,
+        problem: OptimisticProblem,
+        initial: SceneState,
+        ik_seed: np.ndarray,
+        config: SolverConfig,
+        rng: np.random.Generator,
+    ) -> None:
+        self.scene = scene
+        self.problem = problem
+        self.initial = initial
+        self.ik_seed = ik_seed
+        self.config = config
+        self.rng = rng
+        self._grasp_sets = {
+            name: box_grasps(extents) for name, extents in scene.half_extents.items()
+        }
+
+    def bind(self, plan: tuple[GroundAction, ...], deadline: float) -> BindingResult:
+        steps = split_skeleton(plan)
+        result = BindingResult(None)
+        bound = self._bind_from(0, steps, self.initial.copy(), {}, deadline, result)
+        result.steps = bound
+        if bound is None and not result.reason:
+            result.reason = "no candidate survived"
+        return result
+
+    # --- depth-first binding -------------------------------------------------------------
+    def _bind_from(
+        self,
+        index: int,
+        steps: list[ManipulationStep],
+        state: SceneState,
+        values: dict[str, object],
+        deadline: float,
+        result: BindingResult,
+    ) -> list[BoundStep] | None:
+        if index == len(steps):
+            return []
+        step = steps[index]
+        for candidate in self._candidates(step, state, values):
+            if time.perf_counter() > deadline:
+                result.reason = "binding time ran out"
+                return None
+            result.candidates_tried += 1
+            start_conf = candidate.approach_path[0]
+            motion = self._motion(state, start_conf)
+            if motion is None:
+                result.failed.append(self.problem.key_of(step.argument("q")))
+                continue
+            new_values = dict(values)
+            new_values[step.argument("g")] = candidate.grasp
+            new_values[step.argument("p")] = candidate.object_pose
+            new_values[step.argument("q")] = start_conf
+            following = self._after(step, state, candidate)
+            rest = self._bind_from(index + 1, steps, following, new_values, deadline, result)
+            if rest is not None:
+                bound = BoundStep(
+                    step, motion, candidate.approach_path, candidate.grasp, candidate.object_pose
+                )
+                return [bound, *rest]
+            if time.perf_counter() > deadline:
+                return None
+        result.failed.extend(
+            self.problem.key_of(step.argument(role))
+            for role in ("p", "q")
+            if step.argument(role) in self.problem.placeholders
+        )
+        if not result.reason:
+            result.reason = f"no feasible {step.kind} of {step.obj} ({step.action})"
+        return None
+
+    def _after(
+        self, step: ManipulationStep, state: SceneState, candidate: _Candidate
+    ) -> SceneState:
+        following = state.copy()
+        following.conf = candidate.approach_path[0].copy()
+        if step.kind == "pick":
+            following.held = (step.obj, candidate.grasp)
+            following.supports[step.obj] = None
+        else:
+            following.held = None
+            following.object_poses[step.obj] = candidate.object_pose.copy()
+            following.supports[step.obj] = step.argument("r")
+        return following
+
+    def _motion(self, state: SceneState, goal: np.ndarray) -> list[np.ndarray] | None:
+        world = self.scene.configure(state)
+        checker = CollisionChecker(world, state.held[0] if state.held else None)
+        seed = int(self.rng.integers(1, 2**31 - 1))
+        result = plan_motion(
+            checker, state.conf, goal, self.scene.lower, self.scene.upper, seed, self.config.motion
+        )
+        if result.path is None:
+            return None
+        return shortcut(result.path, checker, self.rng, self.config.timing.shortcut_iterations)
+
+    # --- candidates ----------------------------------------------------------------------
+    def _candidates(
+        self, step: ManipulationStep, state: SceneState, values: dict[str, object]
+    ) -> Iterator[_Candidate]:
+        if step.kind == "pick":
+            yield from self._pick_candidates(step, state, values)
+        else:
+            yield from self._place_candidates(step, state, values)
+
+    def _grasp_options(
+        self, step: ManipulationStep, state: SceneState, values: dict
+    ) -> list[Grasp]:
+        name = step.argument("g")
+        if name in values:
+            return [values[name]]  # type: ignore[list-item]
+        reference = self.scene.kinematics.fk(self.ik_seed)
+        ranked = rank_grasps(self._grasp_sets[step.obj], state.object_poses[step.obj], reference)
+        return ranked[: self.config.binding.max_grasp_candidates]
+
+    def _approach(self, tcp_target: np.ndarray) -> list[np.ndarray] | None:
+        """IK for the pose above ``tcp_target`` and the straight descent onto it."""
+        kinematics = self.scene.kinematics
+        above = tcp_target.copy()
+        above[2, 3] += self.config.binding.approach_distance
+        start = kinematics.ik(above, self.ik_seed, self.config.ik, self.rng)
+        if start is None:
+            return None
+        return kinematics.straight_line(
+            start, tcp_target, self.config.binding.straight_line_step, self.config.ik
+        )
+
+    def _pick_candidates(
+        self, step: ManipulationStep, state: SceneState, values: dict
+    ) -> Iterator[_Candidate]:
+        obj = step.obj
+        pose = state.object_poses[obj]
+        for grasp in self._grasp_options(step, state, values):
+            path = self._approach(pose @ grasp.tcp_in_object)
+            if path is None:
+                continue
+            # Descend with the hand empty, then lift the object off its support.
+            world = self.scene.configure(state, path[0])
+            if not CollisionChecker(world).path_valid(path):
+                continue
+            holding = state.copy()
+            holding.held = (obj, grasp)
+            holding.conf = path[-1]
+            world = self.scene.configure(holding)
+            support = state.supports.get(obj)
+            allowed = [(obj, support)] if support else []
+            if not CollisionChecker(world, obj, allowed).path_valid(path[::-1]):
+                continue
+            yield _Candidate(grasp, pose.copy(), path)
+
+    def _place_candidates(
+        self, step: ManipulationStep, state: SceneState, values: dict
+    ) -> Iterator[_Candidate]:
+        obj, support = step.obj, step.argument("r")
+        assert state.held is not None and state.held[0] == obj
+        grasp = state.held[1]
+        pose_name = step.argument("p")
+        if pose_name in values:
+            poses = iter([values[pose_name]])
+        else:
+            poses = placement_poses(
+                state.object_poses[obj][:3, :3],
+                self.scene.half_extents[obj],
+                self.scene.support_geometry(support, state),
+                self.rng,
+                self.config.binding.max_placement_candidates,
+            )
+        for pose in poses:
+            if not self._placement_free(state, obj, pose):
+                continue
+            path = self._approach(pose @ grasp.tcp_in_object)
+            if path is None:
+                continue
+            carrying = state.copy()
+            carrying.conf = path[0]
+            if not CollisionChecker(self.scene.configure(carrying), obj).path_valid(path):
+                continue
+            released = state.copy()
+            released.held = None
+            released.object_poses[obj] = pose
+            released.conf = path[-1]
+            world = self.scene.configure(released)
+            allowed = [(obj, body) for body in GRASP_CONTACT_BODIES]
+            if not CollisionChecker(world, allowed=allowed).path_valid(path[::-1]):
+                continue
+            yield _Candidate(grasp, pose.copy(), path)
+
+    def _placement_free(self, state: SceneState, obj: str, pose: np.ndarray) -> bool:
+        released = state.copy()
+        released.held = None
+        released.object_poses[obj] = pose
+        world = self.scene.configure(released)
+        world.set_object_pose(obj, pose[:3, 3], matrix_to_quat(pose[:3, :3]))
+        involving = world.entity_ids([obj])
+        allowed = [(obj, body) for body in GRASP_CONTACT_BODIES]
+        return not world.in_collision(allowed, 1e-4, involving)

@@ -1,0 +1,39 @@
+"""Solver settings, grouped by the component they tune."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from optimus_tamp.geometry.kinematics import IKConfig
+from optimus_tamp.geometry.motion import MotionConfig
+from optimus_tamp.geometry.timing import TimingConfig
+from optimus_tamp.symbolic.search import SearchConfig
+
+
+@dataclass(frozen=True)
+class BindingConfig:
+    approach_distance: float = 0.08  # m, vertical approach and retreat
+    max_grasp_candidates: int = 8
+    max_placement_candidates: int = 8
+    straight_line_step: float = 0.01  # m between approach IK waypoints
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """Anytime TAMP: ``budget_s`` in total, stopping early once ``patience`` successive
+    bindings improve the best cost by less than ``min_improvement`` (relative), or when no
+    skeleton can beat it."""
+
+    budget_s: float = 5.0
+    patience: int = 2
+    min_improvement: float = 0.02
+    max_iterations: int = 40
+    control_dt: float = 0.05
+    approach_timing: TimingConfig = field(
+        default_factory=lambda: TimingConfig(velocity_scale=0.15, acceleration_scale=0.15)
+    )
+    search: SearchConfig = field(default_factory=SearchConfig)
+    ik: IKConfig = field(default_factory=IKConfig)
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    timing: TimingConfig = field(default_factory=TimingConfig)
+    binding: BindingConfig = field(default_factory=BindingConfig)
