@@ -102,12 +102,13 @@ class CollisionWorld:
         mujoco.mj_kinematics(self.model, self.data)
         if self._attached is not None:
             slot, tcp_from_object = self._attached
-            world = self.tcp_pose().matrix() @ tcp_from_object
-            quat = np.zeros(4)
-            mujoco.mju_mat2Quat(quat, world[:3, :3].flatten())
+            tcp = np.eye(4)
+            tcp[:3, :3] = self.data.xmat[self.index.tcp_body].reshape(3, 3)
+            tcp[:3, 3] = self.data.xpos[self.index.tcp_body]
+            world = tcp @ tcp_from_object
             address = self.index.object_qpos[slot]
             self.data.qpos[address : address + 3] = world[:3, 3]
-            self.data.qpos[address + 3 : address + 7] = quat
+            mujoco.mju_mat2Quat(self.data.qpos[address + 3 : address + 7], world[:3, :3].flatten())
             mujoco.mj_kinematics(self.model, self.data)
 
     # --- queries ----------------------------------------------------------------------
@@ -122,6 +123,17 @@ class CollisionWorld:
             Contact(names[self._entity_of_geom[a]], names[self._entity_of_geom[b]], float(d))
             for (a, b), d in zip(geoms, dist, strict=True)
         ]
+
+    def contact_entities(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Entity ids of both sides and the distance of every current contact (arrays).
+
+        The fast path for planners that filter contacts with precomputed tables.
+        """
+        mujoco.mj_collision(self.model, self.data)
+        n = self.data.ncon
+        geoms = np.asarray(self.data.contact.geom[:n]).reshape(-1, 2)
+        dist = np.asarray(self.data.contact.dist[:n])
+        return self._entity_of_geom[geoms[:, 0]], self._entity_of_geom[geoms[:, 1]], dist
 
     def entity_ids(self, names: Iterable[str]) -> np.ndarray:
         """Integer ids of entities, for :meth:`in_collision`'s ``involving``."""

@@ -17,6 +17,9 @@ from optimus_envs.collision_world import CollisionWorld
 from optimus_envs.robot.panda import FINGER_BODIES, HAND_BODY
 
 GRASP_CONTACT_BODIES = (*FINGER_BODIES, HAND_BODY)
+# Joint-space step of dense checks: 2 mrad moves a point 0.85 m from the base (the arm's
+# reach) by 1.7 mm, so no obstacle thicker than that slips between two checks.
+DENSE_RESOLUTION = 0.002
 
 
 class CollisionChecker:
@@ -36,20 +39,33 @@ class CollisionChecker:
         if held_object is not None:
             involved.append(held_object)
             extra_allowed += [(held_object, body) for body in GRASP_CONTACT_BODIES]
-        self._involving = world.entity_ids(involved)
-        self._allowed = tuple(extra_allowed)
+        count = len(world.entity_names)
+        # Pairs that count: one side is the robot or the held object, and not allowed.
+        relevant = np.zeros(count, dtype=bool)
+        relevant[world.entity_ids(involved)] = True
+        self._counts = relevant[:, None] | relevant[None, :]
+        # Supports known only to the planner (no geom in the scene) cannot collide anyway.
+        known = set(world.entity_names)
+        for a, b in extra_allowed:
+            if a in known and b in known:
+                i, j = world.entity_ids([a, b])
+                self._counts[i, j] = self._counts[j, i] = False
         self.tolerance = tolerance
         self.checks = 0
 
     def valid(self, q: np.ndarray) -> bool:
         self.checks += 1
         self.world.set_arm_q(q)
-        return not self.world.in_collision(self._allowed, self.tolerance, self._involving)
+        entity_a, entity_b, distance = self.world.contact_entities()
+        colliding = (distance < -self.tolerance) & self._counts[entity_a, entity_b]
+        return not colliding.any()
 
-    def segment_valid(self, q_a: np.ndarray, q_b: np.ndarray, resolution: float = 0.01) -> bool:
+    def segment_valid(
+        self, q_a: np.ndarray, q_b: np.ndarray, resolution: float = DENSE_RESOLUTION
+    ) -> bool:
         """Dense check of the straight joint-space segment, ``resolution`` rad apart."""
         steps = max(1, int(np.ceil(np.abs(q_b - q_a).max() / resolution)))
         return all(self.valid(q_a + (q_b - q_a) * (i / steps)) for i in range(steps + 1))
 
-    def path_valid(self, path: list[np.ndarray], resolution: float = 0.01) -> bool:
+    def path_valid(self, path: list[np.ndarray], resolution: float = DENSE_RESOLUTION) -> bool:
         return all(self.segment_valid(a, b, resolution) for a, b in pairwise(path))

@@ -9,6 +9,7 @@ resolution; it is re-checked densely before it is accepted.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +17,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from optimus_tamp.geometry.collision import CollisionChecker
+from optimus_tamp.geometry.collision import DENSE_RESOLUTION, CollisionChecker
 
 ou.setLogLevel(ou.LOG_WARN)
 
@@ -25,9 +26,10 @@ ou.setLogLevel(ou.LOG_WARN)
 class MotionConfig:
     time_cap_s: float = 0.5
     max_checks: int = 30_000
-    # OMPL's own edge check, as a fraction of the space's extent (about 0.04 rad here).
-    coarse_resolution: float = 0.004
-    dense_resolution: float = 0.01  # rad, for the final re-check
+    # OMPL's own edge check, as a fraction of the space's extent (about 0.01 rad here).
+    coarse_resolution: float = 0.00075
+    attempts: int = 3  # fresh RRTConnect runs when a path fails the dense re-check
+    dense_resolution: float = DENSE_RESOLUTION  # rad, for the final re-check
     simplify: bool = True
 
 
@@ -71,6 +73,37 @@ def plan_motion(
             [start.copy(), goal.copy()], checker.checks - checks_before, time.perf_counter() - began
         )
 
+    deadline = began + config.time_cap_s
+    limit = checks_before + config.max_checks
+    reason = ""
+    for attempt in range(config.attempts):
+        path, reason = _rrt_connect(
+            checker,
+            start,
+            goal,
+            lower,
+            upper,
+            seed + attempt,
+            config,
+            lambda: checker.checks > limit or time.perf_counter() > deadline,
+        )
+        if path is not None:
+            return MotionResult(path, checker.checks - checks_before, time.perf_counter() - began)
+        if checker.checks > limit or time.perf_counter() > deadline:
+            break
+    return MotionResult(None, checker.checks - checks_before, time.perf_counter() - began, reason)
+
+
+def _rrt_connect(
+    checker: CollisionChecker,
+    start: np.ndarray,
+    goal: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    seed: int,
+    config: MotionConfig,
+    should_stop: Callable[[], bool],
+) -> tuple[list[np.ndarray] | None, str]:
     _seed_ompl(seed)
     dof = len(lower)
     space = ob.RealVectorStateSpace(dof)
@@ -95,20 +128,9 @@ def plan_motion(
         goal_state[i] = float(goal[i])
     setup.setStartAndGoalStates(start_state, goal_state)
     setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
-    deadline = began + config.time_cap_s
-    limit = checks_before + config.max_checks
-    setup.solve(
-        ob.PlannerTerminationCondition(
-            lambda: checker.checks > limit or time.perf_counter() > deadline
-        )
-    )
+    setup.solve(ob.PlannerTerminationCondition(should_stop))
     if not setup.haveExactSolutionPath():
-        return MotionResult(
-            None,
-            checker.checks - checks_before,
-            time.perf_counter() - began,
-            "RRTConnect found no exact path within its cap",
-        )
+        return None, "RRTConnect found no exact path within its cap"
     if config.simplify:
         setup.simplifySolution(0.05)
     solution = setup.getSolutionPath()
@@ -118,10 +140,5 @@ def plan_motion(
     ]
     path[0], path[-1] = start.copy(), goal.copy()
     if not checker.path_valid(path, config.dense_resolution):
-        return MotionResult(
-            None,
-            checker.checks - checks_before,
-            time.perf_counter() - began,
-            "path failed the dense re-check",
-        )
-    return MotionResult(path, checker.checks - checks_before, time.perf_counter() - began)
+        return None, "path failed the dense re-check"
+    return path, ""

@@ -16,7 +16,7 @@ import toppra as ta
 import toppra.algorithm as algo
 import toppra.constraint as constraint
 
-from optimus_tamp.geometry.collision import CollisionChecker
+from optimus_tamp.geometry.collision import DENSE_RESOLUTION, CollisionChecker
 
 # Franka's documented joint acceleration limits (rad/s^2).
 PANDA_ACCELERATION_LIMITS = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
@@ -30,7 +30,7 @@ class TimingConfig:
     acceleration_scale: float = 0.25
     densify_step: float = 0.05  # rad between spline knots
     shortcut_iterations: int = 40
-    check_resolution: float = 0.01
+    check_resolution: float = DENSE_RESOLUTION
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,11 @@ class JointTrajectory:
 
 
 def shortcut(
-    path: list[np.ndarray], checker: CollisionChecker, rng: np.random.Generator, iterations: int
+    path: list[np.ndarray],
+    checker: CollisionChecker,
+    rng: np.random.Generator,
+    iterations: int,
+    resolution: float = DENSE_RESOLUTION,
 ) -> list[np.ndarray]:
     path = [p.copy() for p in path]
     for _ in range(iterations):
@@ -59,7 +63,7 @@ def shortcut(
         i, j = sorted(rng.choice(len(path), size=2, replace=False))
         if j - i < 2:
             continue
-        if checker.segment_valid(path[i], path[j]):
+        if checker.segment_valid(path[i], path[j], resolution):
             path = path[: i + 1] + path[j:]
     return path
 
@@ -119,7 +123,8 @@ def smooth_and_retime(
 ) -> JointTrajectory | None:
     """Shortcut, retime and re-check ``path``; falls back to the unshortcut path, else None."""
     config = config or TimingConfig()
-    for candidate in (shortcut(path, checker, rng, config.shortcut_iterations), path):
+    shortened = shortcut(path, checker, rng, config.shortcut_iterations, config.check_resolution)
+    for candidate in (shortened, path):
         trajectory = retime(candidate, velocity_limits, dt, config)
         if checker.path_valid(list(trajectory.positions), config.check_resolution):
             return trajectory

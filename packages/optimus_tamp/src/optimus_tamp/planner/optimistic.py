@@ -38,6 +38,7 @@ from optimus_tamp.symbolic.formulas import Atom
 from optimus_tamp.symbolic.grounding import COST_SCALE, Problem
 
 INITIAL_CONF = "q_init"
+HELD_GRASP = "grasp:held"
 
 StreamKey = tuple
 
@@ -137,7 +138,8 @@ class OptimisticProblemBuilder:
         objects: dict[str, str] = {o: "movable" for o in self.movables}
         objects |= {s: "surface" for s in self.surfaces}
         static: set[Atom] = set()
-        init: set[Atom] = {("HandEmpty",), ("CanMove",), ("AtConf", INITIAL_CONF)}
+        init: set[Atom] = {("CanMove",), ("AtConf", INITIAL_CONF)}
+        held = self.world.held_object
         objects[INITIAL_CONF] = "conf"
         static.add(("Conf", INITIAL_CONF))
         poses: dict[str, list[str]] = defaultdict(list)
@@ -167,8 +169,10 @@ class OptimisticProblemBuilder:
             pose = initial_pose_name(obj)
             objects[pose] = "pose"
             static.add(("Pose", obj, pose))
-            init.add(("AtPose", obj, pose))
             poses[obj].append(pose)
+            if obj == held:
+                continue
+            init.add(("AtPose", obj, pose))
             support = self.initial_support.get(obj)
             if support is not None:
                 support_pose = (
@@ -183,6 +187,17 @@ class OptimisticProblemBuilder:
         static |= {("Stackable", o, r) for o, r in stackable}
 
         grasps: dict[str, list[str]] = defaultdict(list)
+        kin_confs: dict[tuple[str, str], list[str]] = defaultdict(list)
+        if held is None:
+            init.add(("HandEmpty",))
+        else:
+            # Replanning mid-grasp: the current grasp is a real object, and the current
+            # configuration starts a holding motion.
+            objects[HELD_GRASP] = "grasp"
+            static.add(("Grasp", held, HELD_GRASP))
+            init.add(("AtGrasp", held, HELD_GRASP))
+            grasps[held].append(HELD_GRASP)
+            kin_confs[(held, HELD_GRASP)].append(INITIAL_CONF)
         for obj in self.movables:
             grasp = new("grasp", "sample-grasp", (obj,), ("sample-grasp", obj))
             if grasp is not None:
@@ -209,7 +224,6 @@ class OptimisticProblemBuilder:
                     static |= {("Pose", obj, pose), ("Supported", obj, pose, support, support_pose)}
                     frontier = True
 
-        kin_confs: dict[tuple[str, str], list[str]] = defaultdict(list)
         confs = [INITIAL_CONF]
         for obj in self.movables:
             for pose in poses[obj]:
