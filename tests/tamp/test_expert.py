@@ -9,14 +9,14 @@ from optimus_tamp.planner.results import SegmentKind
 
 
 def _run(env, seed):
-    obs, info = env.reset(seed=seed)
+    _, info = env.reset(seed=seed)
     assert info["expert"]["status"] == "executing"
     kinds = []
     while True:
         action = env.expert_action()
         assert env.action_space.contains(action)
         kinds.append(env._steps[min(env._cursor, len(env._steps)) - 1].kind)
-        obs, reward, terminated, truncated, info = env.step(action)
+        _, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             return info, kinds
 
@@ -26,6 +26,7 @@ def test_expert_solves_stack_in_task_space(seed):
     env = TampExpert(gym.make("Optimus/Stack-v0", obs_type="state"))
     info, kinds = _run(env, seed)
     assert info["is_success"]
+    assert SegmentKind.GRASP in kinds and SegmentKind.RELEASE in kinds
     expert = info["expert"]
     assert expert["status"] == "done" and expert["replans"] == 0
     assert 0 < expert["plan_time_s"] < 5.0 and expert["cost"] > 0
