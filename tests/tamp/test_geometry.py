@@ -6,7 +6,7 @@ import pytest
 from optimus_tamp.geometry.collision import CollisionChecker
 from optimus_tamp.geometry.grasps import box_grasps, rank_grasps
 from optimus_tamp.geometry.kinematics import IKConfig
-from optimus_tamp.geometry.motion import plan_motion
+from optimus_tamp.geometry.motion import MotionConfig, plan_motion
 from optimus_tamp.geometry.placements import SupportGeometry, placement_poses, top_face_z
 from optimus_tamp.geometry.timing import retime, smooth_and_retime
 from optimus_tamp.geometry.transforms import rotation_angle
@@ -119,13 +119,18 @@ def test_rrt_paths_are_collision_free_on_a_dense_recheck(scene, stack_env):
     checker = CollisionChecker(world)
     assert checker.valid(start) and checker.valid(goal)
     assert not checker.segment_valid(start, goal)  # the straight line hits the block
-    result = plan_motion(checker, start, goal, scene.lower, scene.upper, seed=3)
+    # Only the check budget may end the search, so the seed alone decides the path even
+    # on a loaded machine (the wall-clock cap is a safety net, not part of the contract).
+    config = MotionConfig(time_cap_s=30.0)
+    result = plan_motion(checker, start, goal, scene.lower, scene.upper, seed=3, config=config)
     assert result.path is not None, result.reason
     np.testing.assert_allclose(result.path[0], start)
     np.testing.assert_allclose(result.path[-1], goal)
     # Independent, finer re-check than the planner's own.
     assert CollisionChecker(world).path_valid(result.path, resolution=0.0005)
-    again = plan_motion(CollisionChecker(world), start, goal, scene.lower, scene.upper, seed=3)
+    again = plan_motion(
+        CollisionChecker(world), start, goal, scene.lower, scene.upper, seed=3, config=config
+    )
     assert all(np.array_equal(a, b) for a, b in zip(result.path, again.path, strict=True))
 
 

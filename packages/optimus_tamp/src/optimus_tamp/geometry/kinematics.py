@@ -1,10 +1,14 @@
 """Panda kinematics with Pinocchio, loaded from the env's own URDF.
 
 Inverse kinematics follows the paper's use of TRAC-IK: seeded from a single configuration
-(the robot's initial one), within a 10 ms cap, respecting joint limits, and returning the
-solution closest to the seed. Not exploiting redundancy keeps demonstrations consistent,
-which makes them easier to imitate. The solver is damped least squares on the SE(3) log
-error; random restarts only run if the seeded solve fails.
+(the robot's initial one), respecting joint limits, and returning the solution closest to
+the seed. Not exploiting redundancy keeps demonstrations consistent, which makes them
+easier to imitate. The solver is damped least squares on the SE(3) log error; random
+restarts only run if the seeded solve fails.
+
+The paper caps TRAC-IK at 10 ms. Here the cap is counted in iterations (400 in all, about
+10 ms on our 2-core machine), so that the same seed gives the same answer however loaded
+the machine is; a wall-clock cap remains as a safety net only.
 """
 
 from __future__ import annotations
@@ -21,11 +25,11 @@ TCP_FRAME = "panda_hand_tcp"
 
 @dataclass(frozen=True)
 class IKConfig:
-    time_cap_s: float = 0.010
     tolerance: float = 1e-5  # norm of the SE(3) log error (m / rad)
     damping: float = 1e-6
-    max_iterations: int = 200
-    max_restarts: int = 12
+    max_iterations: int = 100  # per solve: the seeded one, then each restart
+    max_restarts: int = 3
+    time_cap_s: float = 0.05  # safety net; the iteration budget normally ends first
 
 
 class PandaKinematics:
@@ -69,8 +73,8 @@ class PandaKinematics:
     ) -> np.ndarray | None:
         """A configuration reaching world pose ``target``, closest to ``seed``; None if none.
 
-        The seeded solve runs first; random restarts (from ``rng``) follow only if it fails,
-        until ``config.time_cap_s`` or ``config.max_restarts``.
+        The seeded solve runs first; ``config.max_restarts`` random restarts (from ``rng``)
+        follow only if it fails.
         """
         config = config or IKConfig()
         deadline = time.perf_counter() + config.time_cap_s

@@ -1,9 +1,9 @@
 """Collision-free joint-space motions with OMPL's RRTConnect.
 
 Only exact solutions count (an approximate one also reads as "solved" in OMPL). Each call
-is capped both in validity checks (so that, seeded, it is reproducible) and in wall time
-(so that it can never hang the solver). The path OMPL returns was checked at a coarse
-resolution; it is re-checked densely before it is accepted.
+is capped in validity checks, so that a seed reproduces its path on any machine, and, as
+a safety net, in wall time, so that it can never hang the solver. The path OMPL returns
+was checked at a coarse resolution; it is re-checked densely before it is accepted.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ ou.setLogLevel(ou.LOG_WARN)
 
 @dataclass(frozen=True)
 class MotionConfig:
-    time_cap_s: float = 0.5
-    max_checks: int = 30_000
+    max_checks: int = 20_000  # about 0.45 s of checking here
+    time_cap_s: float = 2.0  # safety net
     # OMPL's own edge check, as a fraction of the space's extent (about 0.01 rad here).
     coarse_resolution: float = 0.00075
     attempts: int = 3  # fresh RRTConnect runs when a path fails the dense re-check

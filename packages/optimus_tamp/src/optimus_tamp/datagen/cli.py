@@ -1,0 +1,75 @@
+"""``optimus-datagen``: TAMP demonstrations into a LeRobot v3 dataset.
+
+    optimus-datagen --env Optimus/Stack-v0 --num-demos 1000 --workers 2 --out data/stack
+
+Rerunning an interrupted command resumes it. ``--format hdf5`` also writes the robomimic
+layout to ``<out>/robomimic.hdf5``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from optimus_tamp.datagen.config import DatagenConfig
+
+
+def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
+    parser = parser or argparse.ArgumentParser(
+        prog="optimus-datagen", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("--env", required=True, help="an Optimus env id, e.g. Optimus/Stack-v0")
+    parser.add_argument("--num-demos", type=int, required=True, help="demos kept after filtering")
+    parser.add_argument("--out", type=Path, required=True, help="dataset root (must not exist)")
+    parser.add_argument("--workers", type=int, default=1, help="processes (one env each)")
+    parser.add_argument("--seed", type=int, default=0, help="episode seeds are seed, seed+1, ...")
+    parser.add_argument("--format", choices=("lerobot", "hdf5"), default="lerobot")
+    parser.add_argument(
+        "--control-mode", default="ee_delta_pose", choices=("ee_delta_pose", "joint_delta_position")
+    )
+    parser.add_argument("--image-size", type=int, default=84)
+    parser.add_argument("--cameras", nargs="+", default=None, help="default: the task's")
+    parser.add_argument("--plan-budget", type=float, default=5.0, help="seconds per plan")
+    parser.add_argument("--stall-steps", type=int, default=5)
+    parser.add_argument("--max-episodes", type=int, default=None)
+    parser.add_argument("--repo-id", default=None)
+    return parser
+
+
+def config_from_args(args: argparse.Namespace) -> DatagenConfig:
+    from optimus_envs.registration import ENV_IDS, UnknownEnvIdError
+
+    if args.env not in ENV_IDS:
+        valid = ", ".join(ENV_IDS)
+        raise UnknownEnvIdError(f"Unknown environment id {args.env!r}. Valid ids: {valid}")
+    return DatagenConfig(
+        env_id=args.env,
+        num_demos=args.num_demos,
+        out=args.out.resolve(),
+        seed=args.seed,
+        workers=args.workers,
+        control_mode=args.control_mode,
+        image_size=args.image_size,
+        camera_names=tuple(args.cameras) if args.cameras else None,
+        plan_budget_s=args.plan_budget,
+        stall_steps=args.stall_steps,
+        max_episodes=args.max_episodes,
+        write_hdf5=args.format == "hdf5",
+        repo_id=args.repo_id,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    args = build_parser().parse_args(argv)
+    config = config_from_args(args)
+    from optimus_tamp.datagen.generate import generate
+
+    summary = generate(config)
+    print(summary.table())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,92 @@
+"""Data generation settings, and the record of them kept for resuming."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from optimus_tamp.datagen.filters import DEFAULT_WORKSPACE, WorkspaceBox
+
+
+@dataclass(frozen=True)
+class DatagenConfig:
+    env_id: str
+    num_demos: int
+    out: Path
+    seed: int = 0
+    workers: int = 1
+    control_mode: str = "ee_delta_pose"
+    image_size: int = 84
+    camera_names: tuple[str, ...] | None = None
+    plan_budget_s: float = 5.0
+    stall_steps: int = 5
+    plan_shard_size: int = 5
+    render_shard_size: int = 10
+    max_episodes: int | None = None  # attempts before giving up; default 10x num_demos + 20
+    write_hdf5: bool = False
+    repo_id: str | None = None
+    validation_fraction: float = 0.1
+    workspace: WorkspaceBox = field(default_factory=lambda: DEFAULT_WORKSPACE)
+    length_sigmas: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.num_demos < 1:
+            raise ValueError(f"--num-demos must be at least 1, got {self.num_demos}.")
+        if self.workers < 1:
+            raise ValueError(f"--workers must be at least 1, got {self.workers}.")
+        if not 0.0 <= self.validation_fraction < 1.0:
+            raise ValueError("The validation fraction must be in [0, 1).")
+
+    @property
+    def attempt_limit(self) -> int:
+        return self.max_episodes if self.max_episodes is not None else 10 * self.num_demos + 20
+
+    @property
+    def dataset_repo_id(self) -> str:
+        return self.repo_id or f"optimus/{self.env_id.split('/')[-1]}"
+
+    @property
+    def work_dir(self) -> Path:
+        return self.out.parent / f".{self.out.name}.datagen"
+
+    def env_kwargs(self, obs_type: str) -> dict[str, Any]:
+        kwargs: dict[str, Any] = {"obs_type": obs_type, "control_mode": self.control_mode}
+        if obs_type != "state":
+            kwargs["image_size"] = self.image_size
+            if self.camera_names is not None:
+                kwargs["camera_names"] = list(self.camera_names)
+        return kwargs
+
+    def identity(self) -> dict[str, Any]:
+        """What must match for a rerun to resume (everything that changes episodes)."""
+        return {
+            "env_id": self.env_id,
+            "seed": self.seed,
+            "control_mode": self.control_mode,
+            "image_size": self.image_size,
+            "camera_names": list(self.camera_names) if self.camera_names else None,
+            "plan_budget_s": self.plan_budget_s,
+            "stall_steps": self.stall_steps,
+            "plan_shard_size": self.plan_shard_size,
+            "workspace": asdict(self.workspace),
+        }
+
+
+def check_or_write_identity(config: DatagenConfig) -> None:
+    """Fail if the work directory was started by a command that makes other episodes."""
+    path = config.work_dir / "config.json"
+    identity = json.loads(json.dumps(config.identity()))
+    if path.exists():
+        previous = json.loads(path.read_text())
+        if previous != identity:
+            changed = sorted(k for k in identity if previous.get(k) != identity[k])
+            raise ValueError(
+                f"{config.work_dir} holds an interrupted run with different settings "
+                f"({', '.join(changed)}). Rerun with the same arguments to resume, or delete "
+                "that directory to start over."
+            )
+        return
+    config.work_dir.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(identity, indent=1))

@@ -1,0 +1,166 @@
+"""Data generation end to end: stock LeRobot loads it, HDF5 layout, kill -9 and resume."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import h5py
+import numpy as np
+import pytest
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+from optimus_tamp.datagen.config import DatagenConfig, check_or_write_identity
+from optimus_tamp.datagen.generate import HDF5_NAME, SUMMARY_NAME
+
+NUM_DEMOS = 4
+ARGS = ["--env", "Optimus/Stack-v0", "--num-demos", str(NUM_DEMOS), "--seed", "3"]
+
+
+def _datagen(out: Path, *extra: str, wait: bool = True) -> subprocess.Popen:
+    command = [sys.executable, "-m", "optimus_tamp.datagen.cli", *ARGS, "--out", str(out), *extra]
+    env = os.environ | {"HF_HUB_OFFLINE": "1"}
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+        start_new_session=True,  # so kill -9 reaches the spawned workers too
+    )
+    if wait:
+        output, _ = process.communicate(timeout=600)
+        assert process.returncode == 0, output
+    return process
+
+
+def _sim_states(root: Path) -> np.ndarray:
+    dataset = LeRobotDataset("optimus/Stack-v0", root=root, video_backend="pyav")
+    return np.array(dataset.hf_dataset.data.table.column("sim_state").to_pylist())
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("reference") / "stack"
+    _datagen(out, "--format", "hdf5")
+    return out
+
+
+def test_stock_lerobot_loads_it_with_delta_timestamps(reference):
+    window = [-0.35, -0.3, -0.25, -0.2, -0.15, -0.1, -0.05, 0.0]
+    dataset = LeRobotDataset(
+        "optimus/Stack-v0",
+        root=reference,
+        delta_timestamps={
+            "observation.images.front": window,
+            "observation.state": window,
+            "action": [0.0],
+        },
+        video_backend="pyav",
+    )
+    assert dataset.num_episodes == NUM_DEMOS and dataset.fps == 20
+    sample = dataset[5]
+    assert sample["observation.images.front"].shape == (8, 3, 84, 84)
+    assert sample["observation.images.wrist"].shape == (3, 84, 84)
+    assert sample["observation.state"].shape == (8, 9)
+    assert sample["observation.images.front_is_pad"].sum() == 2  # frame 5 of 8: 2 padded
+    assert sample["task"] == "stack the blocks bottom to top: red, green"
+    episodes = dataset.meta.episodes
+    assert list(episodes["gen/seed"]) == sorted(episodes["gen/seed"])
+    assert set(episodes["gen/split"]) <= {"train", "validation"}
+    assert list(episodes["gen/split"]).count("validation") == 1  # 10% of 4, rounded, >= 1
+    assert all(
+        json.loads(k)["obs_type"] == "pixels_agent_pos_state" for k in episodes["gen/env_kwargs"]
+    )
+    summary = json.loads((reference / SUMMARY_NAME).read_text())
+    assert summary["kept"] == NUM_DEMOS and summary["succeeded"] >= NUM_DEMOS
+
+
+def test_validation_episodes_can_be_selected(reference):
+    full = LeRobotDataset("optimus/Stack-v0", root=reference, video_backend="pyav")
+    validation = [
+        int(i)
+        for i, split in zip(
+            full.meta.episodes["episode_index"], full.meta.episodes["gen/split"], strict=True
+        )
+        if split == "validation"
+    ]
+    subset = LeRobotDataset(
+        "optimus/Stack-v0", root=reference, episodes=validation, video_backend="pyav"
+    )
+    assert subset.num_episodes == len(validation) == 1
+
+
+def test_every_frame_restores_exactly(reference):
+    dataset = LeRobotDataset("optimus/Stack-v0", root=reference, video_backend="pyav")
+    table = dataset.hf_dataset.data.table
+    env = gym.make("Optimus/Stack-v0", obs_type="state")
+    for index in (0, 37, len(dataset) - 1):
+        state = np.array(table.column("sim_state")[index].as_py())
+        obs, _ = env.reset(options={"sim_state": state})
+        stored = np.array(table.column("observation.environment_state")[index].as_py())
+        np.testing.assert_allclose(obs["environment_state"], stored, atol=1e-6)
+        np.testing.assert_allclose(
+            obs["agent_pos"], np.array(table.column("observation.state")[index].as_py()), atol=1e-6
+        )
+
+
+def test_hdf5_has_the_robomimic_layout(reference):
+    with h5py.File(reference / HDF5_NAME, "r") as handle:
+        data = handle["data"]
+        assert sorted(data) == [f"demo_{i}" for i in range(NUM_DEMOS)]
+        env_args = json.loads(data.attrs["env_args"])
+        assert env_args["env_name"] == "Optimus/Stack-v0" and "env_kwargs" in env_args
+        total = 0
+        for name in data:
+            demo = data[name]
+            n = int(demo.attrs["num_samples"])
+            total += n
+            assert demo["actions"].shape == (n, 7) and demo["states"].shape[0] == n
+            assert demo["obs/front_image"].shape == (n, 84, 84, 3)
+            assert demo["obs/front_image"].dtype == np.uint8
+            assert demo["obs/agent_pos"].shape == (n, 9)
+            assert demo["dones"][-1] == 1 and demo["rewards"][-1] == 0.0
+        assert int(data.attrs["total"]) == total
+        train = {n.decode() for n in handle["mask/train"][:]}
+        valid = {n.decode() for n in handle["mask/valid"][:]}
+        assert train | valid == set(data) and not train & valid
+
+
+def test_killed_run_resumes_to_the_same_dataset(tmp_path, reference):
+    """kill -9 mid-run (two workers), rerun the same command: the same episodes as the
+    uninterrupted one-worker reference, none lost, none doubled."""
+    out = tmp_path / "stack"
+    work = out.parent / f".{out.name}.datagen"
+    process = _datagen(out, "--workers", "2", wait=False)
+    deadline = time.time() + 300
+    while time.time() < deadline and process.poll() is None:
+        committed = [p for p in (work / "plan").glob("shard-*")] if work.exists() else []
+        if committed:
+            break
+        time.sleep(0.2)
+    assert process.poll() is None, "finished before it could be killed"
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    assert not (out / "meta").exists()
+    _datagen(out, "--workers", "2")
+    resumed = _sim_states(out)
+    assert np.array_equal(resumed, _sim_states(reference))
+    dataset = LeRobotDataset("optimus/Stack-v0", root=out, video_backend="pyav")
+    assert sorted(set(dataset.meta.episodes["gen/seed"])) == list(dataset.meta.episodes["gen/seed"])
+    assert not work.exists()
+    # Running the finished command again changes nothing.
+    _datagen(out)
+    assert np.array_equal(_sim_states(out), resumed)
+
+
+def test_resuming_with_other_settings_fails_loudly(tmp_path):
+    config = DatagenConfig(env_id="Optimus/Stack-v0", num_demos=2, out=tmp_path / "d", seed=1)
+    check_or_write_identity(config)
+    other = DatagenConfig(env_id="Optimus/Stack-v0", num_demos=2, out=tmp_path / "d", seed=2)
+    with pytest.raises(ValueError, match="seed"):
+        check_or_write_identity(other)
