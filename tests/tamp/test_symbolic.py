@@ -10,7 +10,7 @@ from optimus_tamp.symbolic.search import SearchConfig, astar
 def test_domain_parses():
     domain = load_domain()
     assert {a.name for a in domain.actions} == {"move_free", "move_holding", "pick", "place"}
-    assert domain.derived_predicates == {"On", "Holding", "Free"}
+    assert domain.derived_predicates == {"On", "Holding", "Free", "PickBlocked", "PlaceBlocked"}
     assert {"Kin", "Grasp", "Supported", "FreeMotion"} <= domain.static_predicates
     assert domain.action("move_free").cost.function == "move-cost"
     assert domain.action("pick").cost.constant == 1.0
@@ -108,6 +108,16 @@ def test_derived_free_forces_clearing_a_covered_block():
         assert (state & action.pre_mask) == action.pre_mask and not state & action.neg_mask
         state = task.successor(state, action)
     assert task.is_goal(state)
+
+
+def test_learnt_blockers_make_the_plan_clear_them_first():
+    """BlocksPick(c, p0_c, b, p0_b): while c sits at p0_c, b cannot be picked at p0_b."""
+    problem = blocks_problem()
+    problem.static_facts.add(("BlocksPick", "c", "p0_c", "b", "p0_b"))
+    result = astar(ground_task(load_domain(), problem), SearchConfig())
+    assert result.solved
+    picks = [a.arguments[0] for a in result.plan if a.name == "pick"]
+    assert picks == ["c", "b"]
 
 
 def test_unreachable_goal_is_reported_unsolvable():

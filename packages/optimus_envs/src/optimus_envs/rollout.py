@@ -11,10 +11,11 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
@@ -47,36 +48,33 @@ def _actions(env, policy: str, rng: np.random.Generator) -> Iterator[np.ndarray]
         yield rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
 
 
-def run_rollout(
-    env_id: str = "Optimus/Stack-v0",
-    policy: str = "scripted",
-    seed: int = 0,
-    out_dir: Path = Path("outputs/rollout"),
+def record_rollout(
+    env: gym.Env,
+    next_action: Callable[[], np.ndarray],
+    policy: str,
+    seed: int,
+    out_dir: Path,
     max_steps: int | None = None,
 ) -> RolloutSummary:
-    """Run one episode, write ``rollout.mp4``, ``contact_sheet.png`` and ``summary.json``."""
-    if policy not in ("scripted", "random"):
-        raise ValueError(f"Unknown policy {policy!r}; choose 'scripted' or 'random'.")
-    env = make(env_id, obs_type="state", render_mode="rgb_array")
-    try:
-        start = time.perf_counter()
-        env.reset(seed=seed)
-        frames, labels = [env.render()], ["t=0"]
-        limit = max_steps or env.spec.max_episode_steps
-        total_reward, info, steps = 0.0, {"is_success": False}, 0
-        actions = _actions(env, policy, np.random.default_rng(seed))
-        for steps, action in tqdm(
-            enumerate(actions, start=1), total=limit, desc=env_id, unit="step"
-        ):
-            _, reward, terminated, truncated, info = env.step(action)
-            total_reward += float(reward)
-            frames.append(env.render())
-            labels.append(f"t={steps}" + (" success" if info["is_success"] else ""))
-            if terminated or truncated or steps >= limit:
-                break
-        wall = time.perf_counter() - start
-    finally:
-        env.close()
+    """Run one episode of ``env`` (made with ``render_mode="rgb_array"``) and save it.
+
+    ``next_action`` is called once per step after ``env.reset(seed=seed)``; writes
+    ``rollout.mp4``, ``contact_sheet.png`` and ``summary.json`` to ``out_dir``.
+    """
+    env_id = env.spec.id if env.spec else type(env.unwrapped).__name__
+    start = time.perf_counter()
+    env.reset(seed=seed)
+    frames, labels = [env.render()], ["t=0"]
+    limit = max_steps or env.spec.max_episode_steps
+    total_reward, info, steps = 0.0, {"is_success": False}, 0
+    for steps in tqdm(range(1, limit + 1), desc=env_id, unit="step"):
+        _, reward, terminated, truncated, info = env.step(next_action())
+        total_reward += float(reward)
+        frames.append(env.render())
+        labels.append(f"t={steps}" + (" success" if info["is_success"] else ""))
+        if terminated or truncated:
+            break
+    wall = time.perf_counter() - start
     out_dir.mkdir(parents=True, exist_ok=True)
     video = write_mp4(frames, out_dir / "rollout.mp4", fps=env.metadata["render_fps"])
     sheet = contact_sheet(frames, out_dir / "contact_sheet.png", labels=labels)
@@ -93,6 +91,24 @@ def run_rollout(
     )
     (out_dir / "summary.json").write_text(json.dumps(asdict(summary), indent=2))
     return summary
+
+
+def run_rollout(
+    env_id: str = "Optimus/Stack-v0",
+    policy: str = "scripted",
+    seed: int = 0,
+    out_dir: Path = Path("outputs/rollout"),
+    max_steps: int | None = None,
+) -> RolloutSummary:
+    """A scripted or random rollout of ``env_id``, saved by :func:`record_rollout`."""
+    if policy not in ("scripted", "random"):
+        raise ValueError(f"Unknown policy {policy!r}; choose 'scripted' or 'random'.")
+    env = make(env_id, obs_type="state", render_mode="rgb_array")
+    try:
+        actions = _actions(env, policy, np.random.default_rng(seed))
+        return record_rollout(env, lambda: next(actions), policy, seed, out_dir, max_steps)
+    finally:
+        env.close()
 
 
 def format_summary(summary: RolloutSummary) -> str:
@@ -116,7 +132,8 @@ def format_summary(summary: RolloutSummary) -> str:
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     parser = parser or argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="Optimus/Stack-v0", choices=ENV_IDS, metavar="ID")
-    parser.add_argument("--policy", default="scripted", choices=("scripted", "random"))
+    # "tamp" needs optimus-tamp; the workspace's `optimus rollout` provides it.
+    parser.add_argument("--policy", default="scripted", choices=("scripted", "random", "tamp"))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/rollout"))
     parser.add_argument("--max-steps", type=int, default=None)
@@ -125,6 +142,8 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.policy == "tamp":
+        raise SystemExit("--policy tamp needs optimus-tamp: run `optimus rollout --policy tamp`.")
     summary = run_rollout(args.env, args.policy, args.seed, args.out, args.max_steps)
     print(format_summary(summary))
     return 0

@@ -81,7 +81,9 @@ def run_expert_episode(expert: TampExpert, seed: int) -> EpisodeRecord:
         failure=failure or stats.get("failure"),
         initial_sim_state=initial,
         final_sim_state=base.get_sim_state(),
-        actions=np.array(actions, dtype=np.float32).reshape(len(actions), -1),
+        actions=np.array(actions, dtype=np.float32).reshape(
+            len(actions), *expert.action_space.shape
+        ),
         tcp_positions=np.array(tcp),
         plan_time_s=float(stats["plan_time_s"]),
         plan_cost=float(stats["cost"]),

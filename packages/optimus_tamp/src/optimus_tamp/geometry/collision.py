@@ -43,6 +43,7 @@ class CollisionChecker:
         # Pairs that count: one side is the robot or the held object, and not allowed.
         relevant = np.zeros(count, dtype=bool)
         relevant[world.entity_ids(involved)] = True
+        self._own = set(involved)
         self._counts = relevant[:, None] | relevant[None, :]
         # Supports known only to the planner (no geom in the scene) cannot collide anyway.
         known = set(world.entity_names)
@@ -59,6 +60,34 @@ class CollisionChecker:
         entity_a, entity_b, distance = self.world.contact_entities()
         colliding = (distance < -self.tolerance) & self._counts[entity_a, entity_b]
         return not colliding.any()
+
+    def colliding_entities(self, q: np.ndarray) -> set[str]:
+        """The obstacles the robot or the held object penetrates at ``q`` (robot links
+        included only for self-collisions)."""
+        self.world.set_arm_q(q)
+        entity_a, entity_b, distance = self.world.contact_entities()
+        colliding = (distance < -self.tolerance) & self._counts[entity_a, entity_b]
+        names = self.world.entity_names
+        hits: set[str] = set()
+        for a, b in zip(entity_a[colliding], entity_b[colliding], strict=True):
+            first, second = names[a], names[b]
+            if first in self._own and second in self._own:
+                hits |= {first, second}
+            else:
+                hits.add(second if first in self._own else first)
+        return hits
+
+    def first_collision(
+        self, path: list[np.ndarray], resolution: float = DENSE_RESOLUTION
+    ) -> set[str] | None:
+        """What the first colliding configuration along ``path`` hits; None if it is free."""
+        for a, b in pairwise(path):
+            steps = max(1, int(np.ceil(np.abs(b - a).max() / resolution)))
+            for i in range(steps + 1):
+                q = a + (b - a) * (i / steps)
+                if not self.valid(q):
+                    return self.colliding_entities(q)
+        return None
 
     def segment_valid(
         self, q_a: np.ndarray, q_b: np.ndarray, resolution: float = DENSE_RESOLUTION

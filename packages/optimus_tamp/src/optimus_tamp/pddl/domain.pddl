@@ -26,6 +26,10 @@
     (Conf ?q - conf)
     (Kin ?o - movable ?p - pose ?g - grasp ?q - conf)
     (FreeMotion ?q1 - conf ?q2 - conf)
+    ; static, learnt when binding finds that an object in the way makes every pick (place)
+    ; of ?o at ?p collide: the negative outcome of a collision-test stream
+    (BlocksPick ?o2 - movable ?p2 - pose ?o - movable ?p - pose)
+    (BlocksPlace ?o2 - movable ?p2 - pose ?o - movable ?p - pose)
     (HoldingMotion ?q1 - conf ?q2 - conf ?o - movable ?g - grasp)
     ; fluents
     (AtPose ?o - support ?p - pose)
@@ -36,7 +40,9 @@
     ; derived
     (On ?o - movable ?r - support)
     (Holding ?o - movable)
-    (Free ?r - support))
+    (Free ?r - support)
+    (PickBlocked ?o - movable ?p - pose)
+    (PlaceBlocked ?o - movable ?p - pose))
 
   (:functions
     (total-cost)
@@ -54,6 +60,12 @@
     (or (IsSurface ?r)
         (not (exists (?o2 - movable) (On ?o2 ?r)))))
 
+  (:derived (PickBlocked ?o - movable ?p - pose)
+    (exists (?o2 - movable ?p2 - pose) (and (BlocksPick ?o2 ?p2 ?o ?p) (AtPose ?o2 ?p2))))
+
+  (:derived (PlaceBlocked ?o - movable ?p - pose)
+    (exists (?o2 - movable ?p2 - pose) (and (BlocksPlace ?o2 ?p2 ?o ?p) (AtPose ?o2 ?p2))))
+
   (:action move_free
     :parameters (?q1 - conf ?q2 - conf)
     :precondition (and (FreeMotion ?q1 ?q2) (AtConf ?q1) (HandEmpty) (CanMove))
@@ -68,14 +80,15 @@
 
   (:action pick
     :parameters (?o - movable ?p - pose ?g - grasp ?q - conf)
-    :precondition (and (Kin ?o ?p ?g ?q) (AtPose ?o ?p) (HandEmpty) (AtConf ?q) (Free ?o))
+    :precondition (and (Kin ?o ?p ?g ?q) (AtPose ?o ?p) (HandEmpty) (AtConf ?q) (Free ?o)
+                       (not (PickBlocked ?o ?p)))
     :effect (and (AtGrasp ?o ?g) (CanMove) (not (AtPose ?o ?p)) (not (HandEmpty))
                  (increase (total-cost) 1)))
 
   (:action place
     :parameters (?o - movable ?p - pose ?r - support ?pr - pose ?g - grasp ?q - conf)
     :precondition (and (Kin ?o ?p ?g ?q) (Supported ?o ?p ?r ?pr) (AtPose ?r ?pr)
-                       (AtGrasp ?o ?g) (AtConf ?q) (Free ?r))
+                       (AtGrasp ?o ?g) (AtConf ?q) (Free ?r) (not (PlaceBlocked ?o ?p)))
     :effect (and (AtPose ?o ?p) (HandEmpty) (CanMove) (not (AtGrasp ?o ?g))
                  (increase (total-cost) 1)))
 )

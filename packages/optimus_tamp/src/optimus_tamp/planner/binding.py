@@ -5,8 +5,14 @@ chronological backtracking. Each step enumerates candidates from its streams (gr
 preference order, sampled placements, IK with straight-line approach and retreat), each
 checked against the scene *as the plan has left it*; a candidate also needs a motion from
 the previous configuration (RRTConnect). When a step runs out of candidates the search
-backtracks to the previous step's next candidate. Steps that fail report the stream
-instances responsible, which the solver then penalises or disables.
+backtracks to the previous step's next candidate, a bounded number of times.
+
+A failed binding reports two kinds of knowledge for the next search:
+
+- the stream instances that produced nothing usable (penalised, then disabled), and
+- *blockers*: objects whose current pose made every candidate of a pick or place collide.
+  They become ``BlocksPick``/``BlocksPlace`` facts, the negative outcome of PDDLStream's
+  collision test streams, so the next skeleton clears them out of the way first.
 """
 
 from __future__ import annotations
@@ -21,11 +27,11 @@ import numpy as np
 from optimus_tamp.geometry.collision import GRASP_CONTACT_BODIES, CollisionChecker
 from optimus_tamp.geometry.grasps import Grasp, box_grasps, rank_grasps
 from optimus_tamp.geometry.motion import plan_motion
-from optimus_tamp.geometry.placements import placement_poses
+from optimus_tamp.geometry.placements import DEFAULT_CLEARANCE, placement_poses
 from optimus_tamp.geometry.timing import shortcut
 from optimus_tamp.geometry.transforms import matrix_to_quat
 from optimus_tamp.planner.config import SolverConfig
-from optimus_tamp.planner.optimistic import OptimisticProblem, StreamKey
+from optimus_tamp.planner.optimistic import Blocker, OptimisticProblem, StreamKey
 from optimus_tamp.planner.scene import PlanningScene, SceneState
 from optimus_tamp.symbolic.grounding import GroundAction
 
@@ -63,11 +69,15 @@ class BoundStep:
 class BindingResult:
     steps: list[BoundStep] | None
     failed: list[StreamKey] = field(default_factory=list)
+    blockers: list[Blocker] = field(default_factory=list)
     reason: str = ""
     candidates_tried: int = 0
+    backtracks: int = 0
+    frontier: int = -1  # the deepest step any candidate reached
 
     @property
     def cost(self) -> float:
+        """Joint path length (infinity norm; approach counted down and up) plus one per step."""
         assert self.steps is not None
         length = 0.0
         for bound in self.steps:
@@ -96,6 +106,16 @@ def split_skeleton(plan: tuple[GroundAction, ...]) -> list[ManipulationStep]:
     return steps
 
 
+class _Budget:
+    def __init__(self, deadline: float, max_backtracks: int) -> None:
+        self.deadline = deadline
+        self.backtracks_left = max_backtracks
+
+    @property
+    def exhausted(self) -> bool:
+        return time.perf_counter() > self.deadline or self.backtracks_left < 0
+
+
 class SkeletonBinder:
     """Binds skeletons of one optimistic problem in one planning scene."""
 
@@ -104,6 +124,7 @@ class SkeletonBinder:
         scene: PlanningScene,
         problem: OptimisticProblem,
         initial: SceneState,
+        initial_values: dict[str, object],
         ik_seed: np.ndarray,
         config: SolverConfig,
         rng: np.random.Generator,
@@ -111,6 +132,7 @@ class SkeletonBinder:
         self.scene = scene
         self.problem = problem
         self.initial = initial
+        self.initial_values = initial_values
         self.ik_seed = ik_seed
         self.config = config
         self.rng = rng
@@ -121,10 +143,13 @@ class SkeletonBinder:
     def bind(self, plan: tuple[GroundAction, ...], deadline: float) -> BindingResult:
         steps = split_skeleton(plan)
         result = BindingResult(None)
-        bound = self._bind_from(0, steps, self.initial.copy(), {}, deadline, result)
-        result.steps = bound
-        if bound is None and not result.reason:
+        budget = _Budget(deadline, self.config.binding.max_backtracks)
+        result.steps = self._bind_from(
+            0, steps, self.initial.copy(), dict(self.initial_values), budget, result
+        )
+        if result.steps is None and not result.reason:
             result.reason = "no candidate survived"
+        result.backtracks = self.config.binding.max_backtracks - budget.backtracks_left
         return result
 
     # --- depth-first binding -------------------------------------------------------------
@@ -134,43 +159,80 @@ class SkeletonBinder:
         steps: list[ManipulationStep],
         state: SceneState,
         values: dict[str, object],
-        deadline: float,
+        budget: _Budget,
         result: BindingResult,
     ) -> list[BoundStep] | None:
         if index == len(steps):
             return []
         step = steps[index]
-        for candidate in self._candidates(step, state, values):
-            if time.perf_counter() > deadline:
-                result.reason = "binding time ran out"
+        result.frontier = max(result.frontier, index)
+        blockers: list[frozenset[str]] = []
+        tried = 0
+        for candidate in self._candidates(step, state, values, blockers):
+            if budget.exhausted:
+                result.reason = result.reason or "binding budget ran out"
                 return None
+            tried += 1
             result.candidates_tried += 1
-            start_conf = candidate.approach_path[0]
-            motion = self._motion(state, start_conf)
+            motion = self._motion(state, candidate.approach_path[0])
             if motion is None:
                 result.failed.append(self.problem.key_of(step.argument("q")))
                 continue
             new_values = dict(values)
             new_values[step.argument("g")] = candidate.grasp
             new_values[step.argument("p")] = candidate.object_pose
-            new_values[step.argument("q")] = start_conf
+            new_values[step.argument("q")] = candidate.approach_path[0]
             following = self._after(step, state, candidate)
-            rest = self._bind_from(index + 1, steps, following, new_values, deadline, result)
+            rest = self._bind_from(index + 1, steps, following, new_values, budget, result)
             if rest is not None:
-                bound = BoundStep(
-                    step, motion, candidate.approach_path, candidate.grasp, candidate.object_pose
-                )
-                return [bound, *rest]
-            if time.perf_counter() > deadline:
+                return [
+                    BoundStep(
+                        step,
+                        motion,
+                        candidate.approach_path,
+                        candidate.grasp,
+                        candidate.object_pose,
+                    ),
+                    *rest,
+                ]
+            budget.backtracks_left -= 1
+            if budget.exhausted:
                 return None
-        result.failed.extend(
-            self.problem.key_of(step.argument(role))
-            for role in ("p", "q")
-            if step.argument(role) in self.problem.placeholders
-        )
-        if not result.reason:
-            result.reason = f"no feasible {step.kind} of {step.obj} ({step.action})"
+        # Only the deepest failing step is at fault; the steps above it were just
+        # backtracked over and must not be penalised for it.
+        if index == result.frontier:
+            self._record_failure(step, state, tried, blockers, result)
         return None
+
+    def _record_failure(
+        self,
+        step: ManipulationStep,
+        state: SceneState,
+        tried: int,
+        blocker_sets: list[frozenset[str]],
+        result: BindingResult,
+    ) -> None:
+        # Learn the smallest set of objects whose removal frees some candidate: the
+        # learnt facts mean "blocked while any of these is there". A blocked step is the
+        # scene's fault, not its streams', so those are not penalised for it.
+        # Candidates come in preference order (top-down grasps first): ties go to them.
+        blockers = min(blocker_sets, key=len, default=frozenset())
+        if tried == 0 and blockers:
+            pose_key = self.problem.key_of(step.argument("p"))
+            for blocker in sorted(blockers):
+                blocker_key = self.problem.key_of(state.pose_names[blocker])
+                result.blockers.append(Blocker(step.kind, blocker, blocker_key, step.obj, pose_key))
+        else:
+            result.failed.extend(
+                self.problem.key_of(step.argument(role))
+                for role in ("p", "q")
+                if step.argument(role) in self.problem.placeholders
+            )
+        if not result.reason:
+            detail = (
+                f", blocked by {', '.join(sorted(blockers))}" if tried == 0 and blockers else ""
+            )
+            result.reason = f"no feasible {step.kind} of {step.obj} ({step.action}){detail}"
 
     def _after(
         self, step: ManipulationStep, state: SceneState, candidate: _Candidate
@@ -184,6 +246,7 @@ class SkeletonBinder:
             following.held = None
             following.object_poses[step.obj] = candidate.object_pose.copy()
             following.supports[step.obj] = step.argument("r")
+            following.pose_names[step.obj] = step.argument("p")
         return following
 
     def _motion(self, state: SceneState, goal: np.ndarray) -> list[np.ndarray] | None:
@@ -199,12 +262,28 @@ class SkeletonBinder:
 
     # --- candidates ----------------------------------------------------------------------
     def _candidates(
-        self, step: ManipulationStep, state: SceneState, values: dict[str, object]
+        self,
+        step: ManipulationStep,
+        state: SceneState,
+        values: dict[str, object],
+        blockers: list[frozenset[str]],
     ) -> Iterator[_Candidate]:
         if step.kind == "pick":
-            yield from self._pick_candidates(step, state, values)
+            yield from self._pick_candidates(step, state, values, blockers)
         else:
-            yield from self._place_candidates(step, state, values)
+            yield from self._place_candidates(step, state, values, blockers)
+
+    def _note_blockers(
+        self, hits: set[str] | None, ignore: set[str], blockers: list[frozenset[str]]
+    ) -> bool:
+        """True when the check was free; otherwise, if only movable objects were hit (so
+        moving them would free this candidate), remember which."""
+        if hits is None:
+            return True
+        hits = hits - ignore
+        if hits and all(h in self.scene.half_extents for h in hits):
+            blockers.append(frozenset(hits))
+        return False
 
     def _grasp_options(
         self, step: ManipulationStep, state: SceneState, values: dict
@@ -229,37 +308,52 @@ class SkeletonBinder:
         )
 
     def _pick_candidates(
-        self, step: ManipulationStep, state: SceneState, values: dict
+        self,
+        step: ManipulationStep,
+        state: SceneState,
+        values: dict,
+        blockers: list[frozenset[str]],
     ) -> Iterator[_Candidate]:
         obj = step.obj
         pose = state.object_poses[obj]
+        support = state.supports.get(obj)
         for grasp in self._grasp_options(step, state, values):
             path = self._approach(pose @ grasp.tcp_in_object)
             if path is None:
                 continue
             # Descend with the hand empty, then lift the object off its support.
             world = self.scene.configure(state, path[0])
-            if not CollisionChecker(world).path_valid(path):
+            if not self._note_blockers(
+                CollisionChecker(world).first_collision(path), {obj}, blockers
+            ):
                 continue
             holding = state.copy()
             holding.held = (obj, grasp)
             holding.conf = path[-1]
             world = self.scene.configure(holding)
-            support = state.supports.get(obj)
             allowed = [(obj, support)] if support else []
-            if not CollisionChecker(world, obj, allowed).path_valid(path[::-1]):
+            hits = CollisionChecker(world, obj, allowed).first_collision(path[::-1])
+            if not self._note_blockers(hits, {obj, support or ""}, blockers):
                 continue
             yield _Candidate(grasp, pose.copy(), path)
 
     def _place_candidates(
-        self, step: ManipulationStep, state: SceneState, values: dict
+        self,
+        step: ManipulationStep,
+        state: SceneState,
+        values: dict,
+        blockers: list[frozenset[str]],
     ) -> Iterator[_Candidate]:
         obj, support = step.obj, step.argument("r")
         assert state.held is not None and state.held[0] == obj
         grasp = state.held[1]
         pose_name = step.argument("p")
         if pose_name in values:
-            poses = iter([values[pose_name]])
+            pose = values[pose_name].copy()  # type: ignore[attr-defined]
+            if pose_name in self.initial_values:
+                # Initial poses are resting poses: release just above, as for samples.
+                pose[2, 3] += DEFAULT_CLEARANCE
+            poses = iter([pose])
         else:
             poses = placement_poses(
                 state.object_poses[obj][:3, :3],
@@ -268,15 +362,17 @@ class SkeletonBinder:
                 self.rng,
                 self.config.binding.max_placement_candidates,
             )
+        ignore = {obj, support}
         for pose in poses:
-            if not self._placement_free(state, obj, pose):
+            if not self._note_blockers(self._placement_hits(state, obj, pose), ignore, blockers):
                 continue
             path = self._approach(pose @ grasp.tcp_in_object)
             if path is None:
                 continue
             carrying = state.copy()
             carrying.conf = path[0]
-            if not CollisionChecker(self.scene.configure(carrying), obj).path_valid(path):
+            hits = CollisionChecker(self.scene.configure(carrying), obj).first_collision(path)
+            if not self._note_blockers(hits, ignore, blockers):
                 continue
             released = state.copy()
             released.held = None
@@ -284,16 +380,25 @@ class SkeletonBinder:
             released.conf = path[-1]
             world = self.scene.configure(released)
             allowed = [(obj, body) for body in GRASP_CONTACT_BODIES]
-            if not CollisionChecker(world, allowed=allowed).path_valid(path[::-1]):
+            hits = CollisionChecker(world, allowed=allowed).first_collision(path[::-1])
+            if not self._note_blockers(hits, ignore, blockers):
                 continue
             yield _Candidate(grasp, pose.copy(), path)
 
-    def _placement_free(self, state: SceneState, obj: str, pose: np.ndarray) -> bool:
+    def _placement_hits(self, state: SceneState, obj: str, pose: np.ndarray) -> set[str] | None:
+        """What the object would overlap at ``pose``, or None if the spot is free."""
         released = state.copy()
         released.held = None
         released.object_poses[obj] = pose
         world = self.scene.configure(released)
         world.set_object_pose(obj, pose[:3, 3], matrix_to_quat(pose[:3, :3]))
-        involving = world.entity_ids([obj])
-        allowed = [(obj, body) for body in GRASP_CONTACT_BODIES]
-        return not world.in_collision(allowed, 1e-4, involving)
+        entity_a, entity_b, distance = world.contact_entities()
+        target = world.entity_ids([obj])[0]
+        names = world.entity_names
+        hand = set(GRASP_CONTACT_BODIES)
+        hits = {
+            names[b if a == target else a]
+            for a, b, d in zip(entity_a, entity_b, distance, strict=True)
+            if d < -1e-4 and target in (a, b) and names[b if a == target else a] not in hand
+        }
+        return hits or None

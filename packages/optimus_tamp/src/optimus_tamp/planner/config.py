@@ -16,6 +16,8 @@ class BindingConfig:
     max_grasp_candidates: int = 8
     max_placement_candidates: int = 8
     straight_line_step: float = 0.01  # m between approach IK waypoints
+    max_backtracks: int = 12  # per binding, before handing what it learnt back to the search
+    time_share: float = 0.4  # of the remaining budget one binding may use (at least 1 s)
 
 
 @dataclass(frozen=True)

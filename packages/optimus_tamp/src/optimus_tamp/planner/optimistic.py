@@ -53,6 +53,18 @@ class Placeholder:
     level: int
 
 
+@dataclass(frozen=True)
+class Blocker:
+    """Learnt from a failed binding: ``blocker`` at ``blocker_pose`` makes every candidate
+    of ``kind`` (pick or place) of ``obj`` at ``pose`` collide. Poses are stream keys."""
+
+    kind: str
+    blocker: str
+    blocker_pose: StreamKey
+    obj: str
+    pose: StreamKey
+
+
 @dataclass
 class OptimisticProblem:
     problem: Problem
@@ -69,11 +81,15 @@ class FailureMemory:
     """Failure counts per stream-instance key, carried across solver iterations."""
 
     counts: dict[StreamKey, int] = field(default_factory=lambda: defaultdict(int))
+    blockers: set[Blocker] = field(default_factory=set)
     penalty: int = 2 * COST_SCALE  # cost added per failure to actions using the output
     disable_after: int = 4
 
     def record(self, key: StreamKey) -> None:
         self.counts[key] += 1
+
+    def record_blocker(self, blocker: Blocker) -> None:
+        self.blockers.add(blocker)
 
     def disabled(self, key: StreamKey) -> bool:
         return self.counts.get(key, 0) >= self.disable_after
@@ -244,6 +260,14 @@ class OptimisticProblemBuilder:
                 for q2 in group:
                     if q1 != q2:
                         static.add(("HoldingMotion", q1, q2, obj, grasp))
+
+        # Learnt collisions, as static facts over this iteration's pose objects.
+        pose_of_key = {key(p): p for pose_list in poses.values() for p in pose_list}
+        for learnt in failures.blockers:
+            blocker_pose, pose = pose_of_key.get(learnt.blocker_pose), pose_of_key.get(learnt.pose)
+            if blocker_pose is not None and pose is not None:
+                predicate = "BlocksPick" if learnt.kind == "pick" else "BlocksPlace"
+                static.add((predicate, learnt.blocker, blocker_pose, learnt.obj, pose))
 
         def action_penalty(name: str, arguments: tuple[str, ...]) -> int:
             return sum(failures.cost(key(a)) for a in arguments if a in placeholders)

@@ -21,6 +21,7 @@ class SceneState:
 
     object_poses: dict[str, np.ndarray]
     supports: dict[str, str | None]
+    pose_names: dict[str, str]  # each object's symbolic pose (real or placeholder)
     held: tuple[str, Grasp] | None
     conf: np.ndarray
 
@@ -28,6 +29,7 @@ class SceneState:
         return SceneState(
             {k: v.copy() for k, v in self.object_poses.items()},
             dict(self.supports),
+            dict(self.pose_names),
             self.held,
             self.conf.copy(),
         )

@@ -30,9 +30,11 @@ from optimus_tamp.geometry.timing import retime, smooth_and_retime
 from optimus_tamp.planner.binding import BindingResult, SkeletonBinder
 from optimus_tamp.planner.config import SolverConfig
 from optimus_tamp.planner.optimistic import (
+    HELD_GRASP,
     FailureMemory,
     OptimisticProblemBuilder,
     find_initial_support,
+    initial_pose_name,
 )
 from optimus_tamp.planner.results import (
     FailureReason,
@@ -102,6 +104,11 @@ class TampSolver:
         rng = np.random.default_rng(seed)
         scene = PlanningScene(world, self.collision_world)
         initial = self._initial_state(world, scene)
+        initial_values: dict[str, object] = {
+            initial_pose_name(name): pose for name, pose in initial.object_poses.items()
+        }
+        if initial.held is not None:
+            initial_values[HELD_GRASP] = initial.held[1]
         failures = FailureMemory()
         best: tuple[float, BindingResult] | None = None
         stale = 0
@@ -123,16 +130,23 @@ class TampSolver:
                 scene,
                 problem,
                 initial,
+                initial_values,
                 ik_seed if ik_seed is not None else world.robot.q,
                 self.config,
                 rng,
             )
-            binding = binder.bind(search.plan, deadline)
+            # One binding may use only a share of what is left, so that what it learns
+            # (penalties, blockers) can still steer another skeleton within the budget.
+            remaining = deadline - time.perf_counter()
+            share = max(1.0, self.config.binding.time_share * remaining)
+            binding = binder.bind(search.plan, min(deadline, time.perf_counter() + share))
             progress.bindings += 1
             if binding.steps is None:
                 last_reason = binding.reason
                 for key in binding.failed:
                     failures.record(key)
+                for blocker in binding.blockers:
+                    failures.record_blocker(blocker)
                 continue
             cost = binding.cost
             progress.history += (cost,)
@@ -186,7 +200,8 @@ class TampSolver:
             relative = np.linalg.solve(poses[world.held_object], tcp)
             width = 2 * float(world.robot.finger_q.mean())
             held = (world.held_object, Grasp("held", relative, width))
-        return SceneState(poses, supports, held, world.robot.q.copy())
+        names = {o.name: initial_pose_name(o.name) for o in world.objects}
+        return SceneState(poses, supports, names, held, world.robot.q.copy())
 
     def _finalise(
         self,

@@ -37,7 +37,7 @@ class SearchResult:
 @dataclass(frozen=True)
 class SearchConfig:
     heuristic: str = "ff"
-    weight: float = 2.0
+    weight: float = 1.0  # 1 is A*; above 1 trades plan cost for search time
     max_expansions: int = 50_000
     time_limit_s: float = 5.0
 
