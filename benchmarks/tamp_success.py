@@ -58,6 +58,7 @@ def _episode(seed: int) -> dict:
         "seed": seed,
         "success": record.success,
         "failure": record.failure,
+        "failure_reason": record.failure_reason,
         "plan_time_s": record.extras["initial_plan_time_s"],
         "total_plan_time_s": record.plan_time_s,
         "replans": record.replans,
@@ -74,12 +75,6 @@ def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float
     centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
     half = z * np.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / (1 + z * z / trials)
     return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def _failure_reason(failure: str | None) -> str:
-    if failure is None:
-        return "none"
-    return failure.split(";")[0].split(" (")[0][:80]
 
 
 def run_episodes(env_id: str, seeds: list[int], workers: int, budget: float) -> list[dict]:
@@ -122,9 +117,12 @@ def summarise(env_id: str, episodes: list[dict]) -> dict:
         "episodes": len(episodes),
         "success_rate": successes / max(len(episodes), 1),
         "success_ci95": wilson_interval(successes, len(episodes)),
-        "failures": dict(
-            Counter(_failure_reason(e["failure"]) for e in episodes if not e["success"])
-        ),
+        "failures": dict(Counter(e["failure_reason"] for e in episodes if not e["success"])),
+        "failure_examples": {
+            e["failure_reason"]: f"seed {e['seed']}: {e['failure']}"
+            for e in episodes
+            if not e["success"]
+        },
         "plan_time_median_s": float(np.median(plan_times)),
         "plan_time_p90_s": float(np.percentile(plan_times, 90)),
         "replans_mean": float(np.mean([e["replans"] for e in episodes])),

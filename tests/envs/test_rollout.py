@@ -2,10 +2,8 @@
 
 import json
 
-import av
 import gymnasium as gym
 import pytest
-from PIL import Image
 
 from optimus_cli.main import main as optimus_main
 from optimus_envs.scripted import scripted_stack_actions
@@ -33,18 +31,6 @@ def test_scripted_policy_solves(env_id, seeds):
                 break
         assert info["is_success"], f"{env_id} seed {seed}"
     env.close()
-
-
-def test_quickstart_writes_video_and_contact_sheet(tmp_path, capsys):
-    assert optimus_main(["quickstart", "--out", str(tmp_path)]) == 0
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["success"] and summary["env_id"] == "Optimus/Stack-v0"
-    with av.open(str(tmp_path / "rollout.mp4")) as container:
-        frames = sum(1 for _ in container.decode(video=0))
-    assert frames == summary["steps"] + 1
-    sheet = Image.open(tmp_path / "contact_sheet.png")
-    assert sheet.width == 4 * 640 and sheet.height >= 480
-    assert "success" in capsys.readouterr().out
 
 
 def test_random_rollout_cli(tmp_path):

@@ -24,16 +24,14 @@ class EnvRegistration:
         return f"{NAMESPACE}/{self.name}-v0"
 
 
-# Episode limits are provisional: the oracle-driven scripted demo needs at most about 45,
-# 85, 130, 170 and 85 steps on these tasks; the limits leave room for the slower,
-# velocity-limited TAMP expert, whose measured demo lengths set them (about 1.5x the
-# longest) once it lands.
+# Episode limits: 1.5x the longest TAMP-expert demonstration over 200 episodes of
+# benchmarks/tamp_success.py (119, 268, 522, 689 and 244 steps), rounded up to 10.
 REGISTRATIONS: tuple[EnvRegistration, ...] = (
-    EnvRegistration("Stack", "optimus_envs.envs.stack:StackEnv", 300, {"num_blocks": 2}),
-    EnvRegistration("StackThree", "optimus_envs.envs.stack:StackEnv", 500, {"num_blocks": 3}),
-    EnvRegistration("StackFour", "optimus_envs.envs.stack:StackEnv", 700, {"num_blocks": 4}),
-    EnvRegistration("StackFive", "optimus_envs.envs.stack:StackEnv", 900, {"num_blocks": 5}),
-    EnvRegistration("StackAdapt", "optimus_envs.envs.stack:StackAdaptEnv", 500, {"num_blocks": 2}),
+    EnvRegistration("Stack", "optimus_envs.envs.stack:StackEnv", 180, {"num_blocks": 2}),
+    EnvRegistration("StackThree", "optimus_envs.envs.stack:StackEnv", 410, {"num_blocks": 3}),
+    EnvRegistration("StackFour", "optimus_envs.envs.stack:StackEnv", 790, {"num_blocks": 4}),
+    EnvRegistration("StackFive", "optimus_envs.envs.stack:StackEnv", 1040, {"num_blocks": 5}),
+    EnvRegistration("StackAdapt", "optimus_envs.envs.stack:StackAdaptEnv", 370, {"num_blocks": 2}),
 )
 
 ENV_IDS: tuple[str, ...] = tuple(r.env_id for r in REGISTRATIONS)

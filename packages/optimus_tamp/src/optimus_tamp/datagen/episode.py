@@ -29,6 +29,7 @@ class EpisodeRecord:
     seed: int
     success: bool
     failure: str | None
+    failure_reason: str | None  # short category: a planner FailureReason, truncated, ...
     initial_sim_state: np.ndarray
     final_sim_state: np.ndarray
     actions: np.ndarray  # (T, action_dim) float32
@@ -60,7 +61,7 @@ def run_expert_episode(expert: TampExpert, seed: int) -> EpisodeRecord:
     initial = base.get_sim_state()
     actions, tcp = [], [base.agent_pos()[:3].astype(np.float64)]
     info: dict[str, Any] = {"is_success": False, "expert": expert.expert_info()}
-    failure = None
+    failure = reason = None
     try:
         while True:
             action = expert.expert_action()
@@ -69,16 +70,20 @@ def run_expert_episode(expert: TampExpert, seed: int) -> EpisodeRecord:
             tcp.append(base.data.xpos[base.index.tcp_body].copy())
             if terminated or truncated:
                 if truncated and not info["is_success"]:
-                    failure = "truncated: the episode ran out of steps"
+                    failure, reason = "the episode ran out of steps", "truncated"
                 break
-    except (ExpertFailure, PhysicsDivergedError) as error:  # the episode cannot go on
-        failure = f"{type(error).__name__}: {error}"
+    except ExpertFailure as error:  # planning failed or replans ran out
+        failure, reason = str(error), expert.expert.failure_reason
+        info = {"is_success": False, "expert": expert.expert_info()}
+    except PhysicsDivergedError as error:
+        failure, reason = str(error), "physics_diverged"
         info = {"is_success": False, "expert": expert.expert_info()}
     stats = info["expert"]
     return EpisodeRecord(
         seed=seed,
         success=bool(info["is_success"]),
         failure=failure or stats.get("failure"),
+        failure_reason=reason,
         initial_sim_state=initial,
         final_sim_state=base.get_sim_state(),
         actions=np.array(actions, dtype=np.float32).reshape(

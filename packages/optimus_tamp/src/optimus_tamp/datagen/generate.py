@@ -93,12 +93,6 @@ class DatagenSummary:
         return "\n".join([*lines, *(f"| {str(k).ljust(width)} | {v} |" for k, v in rows)])
 
 
-def _failure_kind(failure: str | None) -> str:
-    if not failure:
-        return "unknown"
-    return failure.split(":")[0].strip()[:60]
-
-
 class Executor:
     """Runs worker tasks in-process (one worker) or in spawned, long-lived processes.
 
@@ -250,7 +244,7 @@ def _fill_summary(summary: DatagenSummary, used: list[dict], config: DatagenConf
     summary.succeeded = len(successes)
     for s in used:
         if not s["success"]:
-            kind = _failure_kind(s["failure"])
+            kind = s["failure_reason"] or "unknown"
             summary.failures[kind] = summary.failures.get(kind, 0) + 1
     in_box = [s for s in successes if s["in_workspace"]]
     summary.removed_workspace = len(successes) - len(in_box)

@@ -10,7 +10,16 @@ import numpy as np
 from optimus_tamp.datagen.episode import EpisodeRecord
 
 _ARRAYS = ("initial_sim_state", "final_sim_state", "actions", "tcp_positions")
-_SCALARS = ("seed", "success", "failure", "plan_time_s", "plan_cost", "replans", "wall_time_s")
+_SCALARS = (
+    "seed",
+    "success",
+    "failure",
+    "failure_reason",
+    "plan_time_s",
+    "plan_cost",
+    "replans",
+    "wall_time_s",
+)
 
 
 def save_records(records: list[EpisodeRecord], directory: Path) -> None:

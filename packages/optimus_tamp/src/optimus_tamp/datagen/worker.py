@@ -71,6 +71,7 @@ def summarise(record: EpisodeRecord, config: DatagenConfig) -> dict:
         "seed": record.seed,
         "success": record.success,
         "failure": record.failure,
+        "failure_reason": record.failure_reason,
         "in_workspace": record.in_workspace(config.workspace),
         "path_length": record.path_length,
         "plan_time_s": record.plan_time_s,

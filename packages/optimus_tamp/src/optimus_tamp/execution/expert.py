@@ -49,6 +49,7 @@ class ExpertInfo:
     replans: int = 0
     skeleton: tuple[str, ...] = ()
     failure: str | None = None
+    failure_reason: str | None = None  # a FailureReason value, or "replans_exhausted"
     compute_time_s: float = 0.0  # total expert computation spent in expert_action()
     actions: int = 0
     replan_reasons: list[str] = field(default_factory=list)
@@ -186,6 +187,7 @@ class TampExpert(gym.Wrapper):
         if self.expert.replans >= self.max_replans:
             self.expert.status = "failed"
             self.expert.failure = f"replans exhausted; last reason: {reason}"
+            self.expert.failure_reason = "replans_exhausted"
             return
         self.expert.replans += 1
         self._replan(initial=False)
@@ -202,6 +204,7 @@ class TampExpert(gym.Wrapper):
         if isinstance(result, PlanFailure):
             self.expert.status = "failed"
             self.expert.failure = f"{result.reason.value}: {result.message}"
+            self.expert.failure_reason = result.reason.value
             self.plan, self._steps = None, []
             return
         self.plan = result
