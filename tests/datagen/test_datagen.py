@@ -18,12 +18,25 @@ from optimus_tamp.datagen.config import DatagenConfig, check_or_write_identity
 from optimus_tamp.datagen.generate import HDF5_NAME, SUMMARY_NAME
 
 NUM_DEMOS = 4
-ARGS = ["--env", "Optimus/Stack-v0", "--num-demos", str(NUM_DEMOS), "--seed", "3"]
+# Small shards, so that resuming and LeRobot's merge of several shards are exercised.
+ARGS = [
+    "--env",
+    "Optimus/Stack-v0",
+    "--num-demos",
+    str(NUM_DEMOS),
+    "--seed",
+    "3",
+    "--plan-shard-size",
+    "2",
+    "--render-shard-size",
+    "2",
+]
 
 
 def _datagen(out: Path, *extra: str, wait: bool = True) -> subprocess.Popen:
     command = [sys.executable, "-m", "optimus_tamp.datagen.cli", *ARGS, "--out", str(out), *extra]
-    env = os.environ | {"HF_HUB_OFFLINE": "1"}
+    # As a user would run it: no MUJOCO_GL preset (the package must choose EGL itself).
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"} | {"HF_HUB_OFFLINE": "1"}
     process = subprocess.Popen(
         command,
         stdout=subprocess.PIPE,
@@ -63,6 +76,8 @@ def test_stock_lerobot_loads_it_with_delta_timestamps(reference):
         video_backend="pyav",
     )
     assert dataset.num_episodes == NUM_DEMOS and dataset.fps == 20
+    last = dataset[len(dataset) - 1]  # from the second shard's video file
+    assert last["episode_index"] == NUM_DEMOS - 1
     sample = dataset[5]
     assert sample["observation.images.front"].shape == (8, 3, 84, 84)
     assert sample["observation.images.wrist"].shape == (3, 84, 84)
@@ -95,18 +110,35 @@ def test_validation_episodes_can_be_selected(reference):
     assert subset.num_episodes == len(validation) == 1
 
 
-def test_every_frame_restores_exactly(reference):
+def _render_error(env, table, state_index, image) -> float:
+    state = np.array(table.column("sim_state")[state_index].as_py())
+    obs, _ = env.reset(options={"sim_state": state})
+    return float(np.abs(image * 255.0 - obs["pixels"]["wrist"].astype(float)).mean())
+
+
+def test_every_frame_restores_exactly_and_matches_its_video(reference):
     dataset = LeRobotDataset("optimus/Stack-v0", root=reference, video_backend="pyav")
     table = dataset.hf_dataset.data.table
-    env = gym.make("Optimus/Stack-v0", obs_type="state")
+    state_env = gym.make("Optimus/Stack-v0", obs_type="state")
     for index in (0, 37, len(dataset) - 1):
         state = np.array(table.column("sim_state")[index].as_py())
-        obs, _ = env.reset(options={"sim_state": state})
+        obs, _ = state_env.reset(options={"sim_state": state})
         stored = np.array(table.column("observation.environment_state")[index].as_py())
         np.testing.assert_allclose(obs["environment_state"], stored, atol=1e-6)
         np.testing.assert_allclose(
             obs["agent_pos"], np.array(table.column("observation.state")[index].as_py()), atol=1e-6
         )
+    # Video frames line up with their states: re-rendering a frame's own simulator state
+    # matches its decoded wrist image (AV1 costs about 2.5 grey levels) better than the
+    # states three steps either side, while the arm moves.
+    pixel_env = gym.make("Optimus/Stack-v0", obs_type="pixels_agent_pos_state")
+    start = int(dataset.meta.episodes["dataset_from_index"][1])
+    for index in (start + 10, start + 40):
+        image = dataset[index]["observation.images.wrist"].numpy().transpose(1, 2, 0)
+        own = _render_error(pixel_env, table, index, image)
+        assert own < 4.0
+        assert own < _render_error(pixel_env, table, index - 3, image)
+        assert own < _render_error(pixel_env, table, index + 3, image)
 
 
 def test_hdf5_has_the_robomimic_layout(reference):

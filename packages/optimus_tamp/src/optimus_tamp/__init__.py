@@ -5,6 +5,10 @@
 - ``optimus-datagen`` (:mod:`optimus_tamp.datagen`) writes LeRobot datasets.
 """
 
+# optimus_envs first: it selects headless EGL rendering, which MuJoCo reads when first
+# imported (mink, imported by the expert, imports MuJoCo).
+import optimus_envs  # noqa: F401, I001
+
 from optimus_tamp.execution.expert import ExpertFailure, TampExpert
 from optimus_tamp.planner.config import SolverConfig
 from optimus_tamp.planner.results import FailureReason, PlanFailure, PlanResult, TampPlan

@@ -33,6 +33,8 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--plan-budget", type=float, default=5.0, help="seconds per plan")
     parser.add_argument("--stall-steps", type=int, default=5)
     parser.add_argument("--max-episodes", type=int, default=None)
+    parser.add_argument("--plan-shard-size", type=int, default=5, help="seeds per plan shard")
+    parser.add_argument("--render-shard-size", type=int, default=20, help="demos per shard")
     parser.add_argument("--repo-id", default=None)
     return parser
 
@@ -55,6 +57,8 @@ def config_from_args(args: argparse.Namespace) -> DatagenConfig:
         plan_budget_s=args.plan_budget,
         stall_steps=args.stall_steps,
         max_episodes=args.max_episodes,
+        plan_shard_size=args.plan_shard_size,
+        render_shard_size=args.render_shard_size,
         write_hdf5=args.format == "hdf5",
         repo_id=args.repo_id,
     )

@@ -23,7 +23,7 @@ class DatagenConfig:
     plan_budget_s: float = 5.0
     stall_steps: int = 5
     plan_shard_size: int = 5
-    render_shard_size: int = 10
+    render_shard_size: int = 20
     max_episodes: int | None = None  # attempts before giving up; default 10x num_demos + 20
     write_hdf5: bool = False
     repo_id: str | None = None

@@ -196,7 +196,7 @@ def _plan_phase(
                 if next_shard not in summaries and next_shard not in in_flight.values():
                     seeds = [config.seed + next_shard * size + k for k in range(size)]
                     future = executor.submit(
-                        worker.plan_shard, next_shard, seeds, plan_dir / _shard_name(next_shard)
+                        worker.plan_shard, seeds, plan_dir / _shard_name(next_shard)
                     )
                     in_flight[future] = next_shard
                 next_shard += 1
@@ -332,6 +332,9 @@ def _merge(
         aggr_repo_id=config.dataset_repo_id,
         roots=[p / "dataset" for p in shards],
         aggr_root=root,
+        # Appending every shard's video to one growing mp4 re-muxes it each time (3.5 s a
+        # shard at 1000 demos); one file per shard is just a copy, and LeRobot reads both.
+        concatenate_videos=False,
     )
     _add_episode_columns(root, kept_records, validation, config)
     if config.write_hdf5:

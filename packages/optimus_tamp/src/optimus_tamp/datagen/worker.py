@@ -57,7 +57,7 @@ def _runtime() -> Runtime:
     return _RUNTIME
 
 
-def plan_shard(shard: int, seeds: list[int], directory: Path) -> list[dict]:
+def plan_shard(seeds: list[int], directory: Path) -> list[dict]:
     """Run the expert on ``seeds`` and commit their records as one plan shard."""
     runtime = _runtime()
     records = [run_expert_episode(runtime.expert, seed) for seed in seeds]

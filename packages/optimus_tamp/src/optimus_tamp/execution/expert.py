@@ -98,13 +98,7 @@ class TampExpert(gym.Wrapper):
             # The solver poses its private copy of the scene itself before every query.
             self.solver = TampSolver(base.collision_world(), self.solver_config)
         if self._kinematics is None:
-            self._kinematics = PandaKinematics(
-                robot.urdf_path,
-                robot.base_pose.matrix(),
-                robot.joint_lower,
-                robot.joint_upper,
-                robot.eef_frame,
-            )
+            self._kinematics = PandaKinematics.from_robot_state(robot)
         self._initial_q = robot.q.copy()
         self._plan_seed = int(seed) if seed is not None else int(base.np_random.integers(2**31))
         self.expert = ExpertInfo()

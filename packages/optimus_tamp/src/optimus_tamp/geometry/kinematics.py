@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from optimus_envs.world_state import RobotState
+
 TCP_FRAME = "panda_hand_tcp"
 
 
@@ -54,6 +56,17 @@ class PandaKinematics:
         self.upper = np.asarray(upper, float)
         self.dof = len(self.lower)
         self._q = pin.neutral(self.model)
+
+    @classmethod
+    def from_robot_state(cls, robot: RobotState) -> PandaKinematics:
+        """The kinematics the oracle describes (same URDF, base pose, limits and TCP)."""
+        return cls(
+            robot.urdf_path,
+            robot.base_pose.matrix(),
+            robot.joint_lower,
+            robot.joint_upper,
+            robot.eef_frame,
+        )
 
     def _full(self, q: np.ndarray) -> np.ndarray:
         self._q[: self.dof] = q

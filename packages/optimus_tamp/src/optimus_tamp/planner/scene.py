@@ -40,13 +40,7 @@ class PlanningScene:
 
     def __init__(self, world: WorldState, collision_world: CollisionWorld) -> None:
         robot = world.robot
-        self.kinematics = PandaKinematics(
-            robot.urdf_path,
-            robot.base_pose.matrix(),
-            robot.joint_lower,
-            robot.joint_upper,
-            robot.eef_frame,
-        )
+        self.kinematics = PandaKinematics.from_robot_state(robot)
         self.lower, self.upper = robot.joint_lower.copy(), robot.joint_upper.copy()
         self.velocity_limits = robot.velocity_limits.copy()
         self.half_extents = {o.name: o.geometry.half_extents.copy() for o in world.objects}

@@ -103,7 +103,7 @@ class TampSolver:
             return PlanFailure(FailureReason.INVALID_PROBLEM, str(error), progress.stats(started))
         rng = np.random.default_rng(seed)
         scene = PlanningScene(world, self.collision_world)
-        initial = self._initial_state(world, scene)
+        initial = self._initial_state(world)
         initial_values: dict[str, object] = {
             initial_pose_name(name): pose for name, pose in initial.object_poses.items()
         }
@@ -191,7 +191,7 @@ class TampSolver:
         return {"/".join(map(str, key)): count for key, count in failures.counts.items()}
 
     @staticmethod
-    def _initial_state(world: WorldState, scene: PlanningScene) -> SceneState:
+    def _initial_state(world: WorldState) -> SceneState:
         poses = {o.name: o.pose.matrix() for o in world.objects}
         supports = {o.name: find_initial_support(world, o.name) for o in world.objects}
         held = None
