@@ -201,10 +201,12 @@ def _plan_phase(
                     in_flight[future] = next_shard
                 next_shard += 1
             if not in_flight:
-                attempted = sum(len(v) for v in summaries.values())
+                _fill_summary(summary, [s for v in summaries.values() for s in v], config)
                 raise RuntimeError(
                     f"Only {len(kept)} of {config.num_demos} demos passed the filters after "
-                    f"{attempted} episodes (the --max-episodes limit). See the failures above."
+                    f"{summary.attempted} episodes (the --max-episodes limit); failures by "
+                    f"reason: {summary.failures}, left the workspace: "
+                    f"{summary.removed_workspace}. Raise --max-episodes or --plan-budget."
                 )
             done, _ = wait(in_flight, return_when="FIRST_COMPLETED")
             for future in done:
