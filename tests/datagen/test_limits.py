@@ -9,8 +9,12 @@ from optimus_tamp.datagen.generate import generate
 def test_too_few_successes_fail_with_the_reasons(tmp_path):
     # A planning budget far too small for any plan: every episode fails.
     config = DatagenConfig(
-        env_id="Optimus/Stack-v0", num_demos=2, out=tmp_path / "d", plan_budget_s=1e-6,
-        max_episodes=2, plan_shard_size=1,
+        env_id="Optimus/Stack-v0",
+        num_demos=2,
+        out=tmp_path / "d",
+        plan_budget_s=1e-6,
+        max_episodes=2,
+        plan_shard_size=1,
     )
     with pytest.raises(RuntimeError, match="timeout"):
         generate(config)

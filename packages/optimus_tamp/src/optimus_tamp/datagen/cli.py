@@ -29,7 +29,12 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         "--control-mode", default="ee_delta_pose", choices=("ee_delta_pose", "joint_delta_position")
     )
     parser.add_argument("--image-size", type=int, default=84)
-    parser.add_argument("--cameras", nargs="+", default=None, help="default: the task's")
+    parser.add_argument(
+        "--cameras",
+        nargs="+",
+        default=None,
+        help="camera names (default: the task's); 'none' writes a state-only dataset",
+    )
     parser.add_argument("--plan-budget", type=float, default=5.0, help="seconds per plan")
     parser.add_argument("--stall-steps", type=int, default=5)
     parser.add_argument("--max-episodes", type=int, default=None)
@@ -37,6 +42,16 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--render-shard-size", type=int, default=20, help="demos per shard")
     parser.add_argument("--repo-id", default=None)
     return parser
+
+
+def _cameras(names: list[str] | None) -> tuple[str, ...] | None:
+    if names is None:
+        return None
+    if names == ["none"]:
+        return ()
+    if "none" in names:
+        raise ValueError("--cameras none cannot be combined with camera names.")
+    return tuple(names)
 
 
 def config_from_args(args: argparse.Namespace) -> DatagenConfig:
@@ -53,7 +68,7 @@ def config_from_args(args: argparse.Namespace) -> DatagenConfig:
         workers=args.workers,
         control_mode=args.control_mode,
         image_size=args.image_size,
-        camera_names=tuple(args.cameras) if args.cameras else None,
+        camera_names=_cameras(args.cameras),
         plan_budget_s=args.plan_budget,
         stall_steps=args.stall_steps,
         max_episodes=args.max_episodes,

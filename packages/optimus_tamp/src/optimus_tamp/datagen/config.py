@@ -19,6 +19,7 @@ class DatagenConfig:
     workers: int = 1
     control_mode: str = "ee_delta_pose"
     image_size: int = 84
+    # None = the task's default cameras; () = no cameras (a state-only dataset).
     camera_names: tuple[str, ...] | None = None
     plan_budget_s: float = 5.0
     stall_steps: int = 5
@@ -51,6 +52,11 @@ class DatagenConfig:
     def work_dir(self) -> Path:
         return self.out.parent / f".{self.out.name}.datagen"
 
+    @property
+    def dataset_obs_type(self) -> str:
+        """The observation type recorded in the dataset."""
+        return "state" if self.camera_names == () else "pixels_agent_pos_state"
+
     def env_kwargs(self, obs_type: str) -> dict[str, Any]:
         kwargs: dict[str, Any] = {"obs_type": obs_type, "control_mode": self.control_mode}
         if obs_type != "state":
@@ -66,7 +72,7 @@ class DatagenConfig:
             "seed": self.seed,
             "control_mode": self.control_mode,
             "image_size": self.image_size,
-            "camera_names": list(self.camera_names) if self.camera_names else None,
+            "camera_names": None if self.camera_names is None else list(self.camera_names),
             "plan_budget_s": self.plan_budget_s,
             "stall_steps": self.stall_steps,
             "plan_shard_size": self.plan_shard_size,

@@ -35,13 +35,14 @@ def image_key(camera: str) -> str:
 def lerobot_features(env: gym.Env) -> dict[str, dict[str, Any]]:
     base = env.unwrapped
     height, width = base.image_size
+    cameras = base.camera_names if "pixels" in env.observation_space.spaces else ()
     features: dict[str, dict[str, Any]] = {
         image_key(camera): {
             "dtype": "video",
             "shape": (height, width, 3),
             "names": ["height", "width", "channels"],
         }
-        for camera in base.camera_names
+        for camera in cameras
     }
     objects = [o.name for o in base.task.objects]
     state_names = [f"{o}_{c}" for o in objects for c in ("x", "y", "z", "qw", "qx", "qy", "qz")]
@@ -60,7 +61,7 @@ def lerobot_features(env: gym.Env) -> dict[str, dict[str, Any]]:
 
 
 def frame_dict(observation: dict[str, Any], action, sim_state, task: str) -> dict[str, Any]:
-    frame = {image_key(camera): image for camera, image in observation["pixels"].items()}
+    frame = {image_key(camera): image for camera, image in observation.get("pixels", {}).items()}
     frame["observation.state"] = observation["agent_pos"]
     frame["observation.environment_state"] = observation["environment_state"].astype("float32")
     frame["action"] = action

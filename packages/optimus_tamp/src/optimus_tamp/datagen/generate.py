@@ -346,7 +346,7 @@ def _merge(
             [p / "demos.hdf5" for p in shards],
             root / HDF5_NAME,
             config.env_id,
-            config.env_kwargs("pixels_agent_pos_state"),
+            config.env_kwargs(config.dataset_obs_type),
             validation,
         )
     if config.out.exists():
@@ -365,7 +365,7 @@ def _add_episode_columns(
     """
     import pandas as pd
 
-    env_kwargs = json.dumps(config.env_kwargs("pixels_agent_pos_state"), sort_keys=True)
+    env_kwargs = json.dumps(config.env_kwargs(config.dataset_obs_type), sort_keys=True)
     by_index = {
         i: {
             "gen/seed": r.seed,

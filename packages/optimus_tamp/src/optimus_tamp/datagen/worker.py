@@ -47,7 +47,7 @@ def initialise(config: DatagenConfig) -> None:
         SolverConfig(budget_s=config.plan_budget_s),
         stall_steps=config.stall_steps,
     )
-    render_env = gym.make(config.env_id, **config.env_kwargs("pixels_agent_pos_state"))
+    render_env = gym.make(config.env_id, **config.env_kwargs(config.dataset_obs_type))
     _RUNTIME = Runtime(config, expert, render_env)
 
 
@@ -87,7 +87,7 @@ def render_shard(shard: int, records: list[EpisodeRecord], directory: Path) -> l
     runtime = _runtime()
     env = runtime.render_env
     task = env.unwrapped.task.instruction
-    cameras = env.unwrapped.camera_names
+    cameras = env.unwrapped.camera_names if runtime.config.camera_names != () else ()
     with atomic_directory(directory) as temporary:
         dataset = LeRobotDataset.create(
             repo_id=f"{runtime.config.dataset_repo_id}-shard{shard:05d}",
