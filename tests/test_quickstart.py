@@ -1,26 +1,33 @@
-"""The README's main job: a TAMP expert video and a small TAMP dataset, end to end."""
+"""The README's main job end to end, at toy scale: TAMP video, TAMP data, training, evaluation."""
 
 import json
 
 import av
-from lerobot.datasets.lerobot_dataset import LeRobotDataset
 from PIL import Image
 
 from optimus_cli.main import main as optimus_main
+from optimus_policy.splits import episode_splits
 
 
-def test_quickstart_writes_video_contact_sheet_and_dataset(tmp_path, capsys):
-    assert (
-        optimus_main(["quickstart", "--out", str(tmp_path), "--demos", "2", "--workers", "1"]) == 0
-    )
+def test_quickstart_runs_datagen_training_and_evaluation(tmp_path, capsys):
+    argv = ["quickstart", "--out", str(tmp_path), "--num-demos", "3", "--steps", "2"]
+    assert optimus_main([*argv, "--eval-seeds", "1", "--workers", "1"]) == 0
+
     summary = json.loads((tmp_path / "rollout" / "summary.json").read_text())
     assert summary["success"] and summary["policy"] == "tamp"
     with av.open(str(tmp_path / "rollout" / "rollout.mp4")) as container:
         frames = sum(1 for _ in container.decode(video=0))
     assert frames == summary["steps"] + 1
-    sheet = Image.open(tmp_path / "rollout" / "contact_sheet.png")
-    assert sheet.width == 4 * 640 and sheet.height >= 480
-    dataset = LeRobotDataset("optimus/Stack-v0", root=tmp_path / "dataset", video_backend="pyav")
-    assert dataset.num_episodes == 2
+    assert Image.open(tmp_path / "rollout" / "contact_sheet.png").width == 4 * 640
+
+    splits = episode_splits(tmp_path / "dataset")
+    assert len(splits["train"]) == 2 and len(splits["validation"]) == 1
+    checkpoint = tmp_path / "train" / "checkpoints" / "last" / "pretrained_model"
+    assert (checkpoint / "model.safetensors").exists()
+
+    report = json.loads((tmp_path / "eval" / "eval.json").read_text())
+    names = [s["name"] for s in report["summaries"]]
+    assert names == ["optimus_transformer_gmm (lowdim)", "TAMP expert"]
+    assert report["summaries"][1]["success_mean"] == 1.0
     out = capsys.readouterr().out
-    assert "kept (requested)" in out and "success" in out
+    assert "kept (requested)" in out and "TAMP expert" in out and "latency per action" in out

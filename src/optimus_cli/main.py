@@ -4,29 +4,12 @@ from __future__ import annotations
 
 import argparse
 import os
-from pathlib import Path
-
-QUICKSTART_ENV = "Optimus/Stack-v0"
-QUICKSTART_DEMOS = 10
 
 
 def _quickstart(args: argparse.Namespace) -> int:
-    """TAMP expert video, then a small TAMP dataset, on the embedded default env."""
-    from optimus_envs.rollout import format_summary
-    from optimus_tamp.datagen.config import DatagenConfig
-    from optimus_tamp.datagen.generate import generate
-    from optimus_tamp.rollout import expert_rollout
+    from optimus_cli.quickstart import run
 
-    rollout = expert_rollout(QUICKSTART_ENV, args.seed, args.out / "rollout")
-    print(format_summary(rollout))
-    dataset = args.out / "dataset"
-    summary = generate(
-        DatagenConfig(
-            QUICKSTART_ENV, args.demos, dataset.resolve(), seed=args.seed, workers=args.workers
-        )
-    )
-    print(summary.table())
-    return 0 if rollout.success and summary.kept == args.demos else 1
+    return run(args)
 
 
 def _rollout(args: argparse.Namespace) -> int:
@@ -50,18 +33,29 @@ def _datagen(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train(args: argparse.Namespace) -> int:
+    from optimus_policy.train import run
+
+    return run(args, [])
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from optimus_policy.evaluation.cli import run
+
+    return run(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="optimus", description="Optimus command line.")
     commands = parser.add_subparsers(dest="command", required=True)
 
+    from optimus_cli.quickstart import DEFAULT_ENV, add_arguments
+
     quickstart = commands.add_parser(
         "quickstart",
-        help=f"The main job on its embedded default ({QUICKSTART_ENV}): TAMP video and dataset.",
+        help=f"The main job on its embedded default ({DEFAULT_ENV}): TAMP data, training, eval.",
     )
-    quickstart.add_argument("--seed", type=int, default=0)
-    quickstart.add_argument("--demos", type=int, default=QUICKSTART_DEMOS)
-    quickstart.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    quickstart.add_argument("--out", type=Path, default=Path("outputs/quickstart"))
+    add_arguments(quickstart)
     quickstart.set_defaults(handler=_quickstart)
 
     from optimus_envs.rollout import build_parser as build_rollout_parser
@@ -75,6 +69,18 @@ def build_parser() -> argparse.ArgumentParser:
     datagen = commands.add_parser("datagen", help="TAMP demonstrations into a LeRobot dataset.")
     build_datagen_parser(datagen)
     datagen.set_defaults(handler=_datagen)
+
+    from optimus_policy.train import build_parser as build_train_parser
+
+    train = commands.add_parser("train", help="Train a policy with lerobot-train.")
+    build_train_parser(train)
+    train.set_defaults(handler=_train)
+
+    from optimus_policy.evaluation.cli import build_parser as build_eval_parser
+
+    evaluation = commands.add_parser("eval", help="Evaluate on held-out TAMP problems.")
+    build_eval_parser(evaluation)
+    evaluation.set_defaults(handler=_eval)
     return parser
 
 

@@ -1,0 +1,182 @@
+"""Per-action latency of the policies, cached and naive, against the TAMP expert's.
+
+    uv run python benchmarks/policy_latency.py [--device cuda] [--compile]
+
+For each preset (``30M``, ``100M``, ``lowdim``) the Transformer-GMM acts on a realistic
+observation (two 84x84 cameras and proprioception, or state only for ``lowdim``) with
+``cache_rollout_tokens`` on (encode only the new frame) and off (re-encode the window,
+robomimic's way). Latency is the median over steady-state actions of ``select_action``,
+eager fp32, two CPU threads (or CUDA). ``--compile`` adds the opt-in compiled path
+(``torch.compile`` with freezing) for ``30M``. In the same run, the TAMP expert's compute
+per action (its up-front plan plus control, divided by its actions) on Optimus/Stack-v0,
+as in the paper's timing table. Writes ``benchmarks/results/policy_latency.{json,md}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from lerobot.configs.types import FeatureType, PolicyFeature
+
+RESULTS = Path(__file__).parent / "results"
+TARGETS_MS = {"30M cached": 15.0, "lowdim cached": 3.0, "30M compiled": 8.0}
+PAPER_GPU_MS = 21.0
+
+
+def _features(cameras: bool) -> dict[str, PolicyFeature]:
+    features = {"observation.state": PolicyFeature(FeatureType.STATE, (9,))}
+    features["observation.environment_state"] = PolicyFeature(FeatureType.ENV, (14,))
+    if cameras:
+        for name in ("front", "wrist"):
+            features[f"observation.images.{name}"] = PolicyFeature(FeatureType.VISUAL, (3, 84, 84))
+    return features
+
+
+def _policy(preset: str, device: str, cached: bool):
+    from optimus_policy.transformer_gmm.configuration_transformer_gmm import (
+        OptimusTransformerGMMConfig,
+    )
+    from optimus_policy.transformer_gmm.modeling_transformer_gmm import OptimusTransformerGMMPolicy
+
+    config = OptimusTransformerGMMConfig(
+        preset=preset,
+        device=device,
+        cache_rollout_tokens=cached,
+        input_features=_features(preset != "lowdim"),
+        output_features={"action": PolicyFeature(FeatureType.ACTION, (7,))},
+    )
+    return OptimusTransformerGMMPolicy(config).to(device).eval()
+
+
+def measure(policy, device: str, actions: int, warmup: int) -> dict:
+    generator = torch.Generator().manual_seed(0)
+    frames = [
+        {
+            k: torch.rand(1, *f.shape, generator=generator).to(device)
+            for k, f in policy.config.input_features.items()
+        }
+        for _ in range(8)
+    ]
+    policy.reset()
+    for i in range(warmup):
+        policy.select_action(frames[i % 8])
+    times = []
+    for i in range(actions):
+        if device == "cuda":
+            torch.cuda.synchronize()
+        start = time.perf_counter()
+        policy.select_action(frames[i % 8])
+        if device == "cuda":
+            torch.cuda.synchronize()
+        times.append(time.perf_counter() - start)
+    times_ms = np.array(times) * 1e3
+    return {"median_ms": float(np.median(times_ms)), "p90_ms": float(np.percentile(times_ms, 90))}
+
+
+def expert_per_action(episodes: int) -> dict:
+    import gymnasium as gym
+
+    import optimus_envs  # noqa: F401
+    from optimus_tamp.datagen.episode import run_expert_episode
+    from optimus_tamp.execution.expert import TampExpert
+
+    expert = TampExpert(gym.make("Optimus/Stack-v0", obs_type="state"))
+    per_action = []
+    for seed in range(20_000, 20_000 + episodes):
+        record = run_expert_episode(expert, seed)
+        compute = record.plan_time_s + record.extras["compute_time_s"]
+        per_action.append(compute / max(record.length, 1))
+    return {"median_ms": 1e3 * float(np.median(per_action)), "episodes": episodes}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--actions", type=int, default=200)
+    parser.add_argument("--compile", action="store_true")
+    parser.add_argument("--expert-episodes", type=int, default=10)
+    parser.add_argument("--out", type=Path, default=RESULTS)
+    args = parser.parse_args()
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    torch.set_num_threads(args.threads)
+    rows = []
+    for preset in ("30M", "100M", "lowdim"):
+        for cached in (True, False):
+            name = f"{preset} {'cached' if cached else 'naive'}"
+            result = measure(_policy(preset, args.device, cached), args.device, args.actions, 20)
+            rows.append(
+                {"name": name, "preset": preset, "cached": cached, "compiled": False} | result
+            )
+            print(name, result, flush=True)
+    if args.compile:
+        from optimus_policy.common.compile import compile_rollouts
+
+        policy = _policy("30M", args.device, True)
+        started = time.perf_counter()
+        compile_rollouts(policy)
+        measure(policy, args.device, 3, 3)  # triggers compilation
+        warmup_s = time.perf_counter() - started
+        result = measure(policy, args.device, args.actions, 20)
+        rows.append(
+            {
+                "name": "30M compiled",
+                "preset": "30M",
+                "cached": True,
+                "compiled": True,
+                "compile_s": warmup_s,
+            }
+            | result
+        )
+        print("30M compiled", result, flush=True)
+    expert = expert_per_action(args.expert_episodes)
+    by_name = {r["name"]: r for r in rows}
+    ratios = {
+        p: by_name[f"{p} naive"]["median_ms"] / by_name[f"{p} cached"]["median_ms"]
+        for p in ("30M", "100M", "lowdim")
+    }
+    report = {
+        "device": args.device,
+        "threads": args.threads,
+        "rows": rows,
+        "naive_over_cached": ratios,
+        "tamp_expert_per_action_ms": expert["median_ms"],
+        "paper_gpu_ms": PAPER_GPU_MS,
+    }
+    args.out.mkdir(parents=True, exist_ok=True)
+    suffix = "" if args.device == "cpu" else f"_{args.device}"
+    (args.out / f"policy_latency{suffix}.json").write_text(json.dumps(report, indent=2))
+    lines = [
+        f"# Policy latency per action ({args.device}, {args.threads} threads, eager fp32)",
+        "",
+        "| policy | median ms | p90 ms | target |",
+        "|---|---:|---:|---|",
+    ]
+    for row in rows:
+        target = TARGETS_MS.get(row["name"])
+        lines.append(
+            f"| {row['name']} | {row['median_ms']:.2f} | {row['p90_ms']:.2f} | "
+            + (f"<= {target:.0f} ms" if target and args.device == "cpu" else "")
+            + " |"
+        )
+    lines.append(f"| TAMP expert (plan + control per action) | {expert['median_ms']:.2f} | | |")
+    lines += [
+        "",
+        "Naive / cached: "
+        + ", ".join(f"{p} {r:.2f}x" for p, r in ratios.items())
+        + f" (target >= 2.5x for 30M). The paper's policy: {PAPER_GPU_MS:.0f} ms on an RTX 3090.",
+    ]
+    markdown = "\n".join(lines) + "\n"
+    (args.out / f"policy_latency{suffix}.md").write_text(markdown)
+    print(markdown)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

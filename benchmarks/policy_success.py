@@ -1,0 +1,152 @@
+"""The policy leaderboard on Stack: the Transformer-GMM and its baselines vs the TAMP expert.
+
+    uv run python benchmarks/policy_success.py [--steps 20000] [--preset lowdim]
+
+1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
+   generated once under ``benchmarks/data/``.
+2. Each policy type trained with ``lerobot-train`` (through ``optimus train``: the train
+   episodes, batch 16, the paper's optimiser and schedule) for ``--steps``; runs live in
+   ``benchmarks/runs/`` and a finished run is reused.
+3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
+   from the same states.
+
+Writes ``benchmarks/results/policy_success.{json,md,png}``. Target: the ``lowdim``
+Transformer-GMM at >= 95%.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+HERE = Path(__file__).parent
+RESULTS, DATA, RUNS = HERE / "results", HERE / "data", HERE / "runs"
+POLICIES = ("optimus_transformer_gmm", "optimus_bc_mlp", "optimus_bc_rnn", "optimus_bet")
+TARGET = 0.95
+
+
+def dataset(demos: int, preset: str) -> Path:
+    from optimus_tamp.datagen.config import DatagenConfig
+    from optimus_tamp.datagen.generate import generate
+
+    cameras = () if preset == "lowdim" else None
+    root = (DATA / f"stack_{'state' if cameras == () else 'cameras'}_{demos}").resolve()
+    if not (root / "meta" / "info.json").exists():
+        generate(DatagenConfig("Optimus/Stack-v0", demos, root, workers=2, camera_names=cameras))
+    return root
+
+
+def train(kind: str, root: Path, preset: str, steps: int, device: str | None) -> Path:
+    from optimus_policy.train import main as train_main
+
+    run = (RUNS / f"{kind}_{preset}_{steps}").resolve()
+    if (run / "checkpoints" / "last" / "pretrained_model" / "model.safetensors").exists():
+        return run
+    command = [
+        "--dataset",
+        str(root),
+        "--repo-id",
+        "optimus/Stack-v0",
+        "--policy",
+        kind,
+        "--preset",
+        preset,
+        "--steps",
+        str(steps),
+        "--log-freq",
+        "1000",
+        "--out",
+        str(run),
+    ]
+    if device:
+        command += ["--device", device]
+    if train_main(command) != 0:
+        raise RuntimeError(f"Training {kind} failed; see its log above.")
+    return run
+
+
+def evaluate(
+    run: Path | None, root: Path, episodes: int, seeds: int, expert: bool, device: str | None
+):
+    from optimus_policy.evaluation.cli import build_parser, evaluate
+
+    argv = ["--dataset", str(root), "--episodes", str(episodes), "--seeds", str(seeds)]
+    argv += ["--policy", str(run)] if run else []
+    argv += ["--expert"] if expert else []
+    argv += ["--device", device] if device else []
+    return evaluate(build_parser().parse_args(argv))["summaries"]
+
+
+def plot(summaries: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [s["name"] for s in summaries]
+    means = [100 * s["success_mean"] for s in summaries]
+    low = [100 * (s["success_mean"] - s["success_ci95"][0]) for s in summaries]
+    high = [100 * (s["success_ci95"][1] - s["success_mean"]) for s in summaries]
+    figure, axis = plt.subplots(figsize=(8, 3.5))
+    axis.bar(names, means, yerr=[low, high], capsize=4, color="#4477aa")
+    axis.axhline(100 * TARGET, color="k", linestyle="--", linewidth=1, label="target 95%")
+    axis.set(
+        ylabel="success (%)",
+        ylim=(0, 105),
+        title="Optimus/Stack-v0, 50 held-out problems x 3 seeds",
+    )
+    axis.legend(loc="lower right")
+    plt.xticks(rotation=15, ha="right")
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--demos", type=int, default=1000)
+    parser.add_argument("--preset", default="lowdim")
+    parser.add_argument("--steps", type=int, default=20_000)
+    parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--policies", nargs="+", default=list(POLICIES))
+    parser.add_argument("--device", default=None)
+    parser.add_argument("--out", type=Path, default=RESULTS)
+    args = parser.parse_args()
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    root = dataset(args.demos, args.preset)
+    summaries = []
+    for kind in args.policies:
+        run = train(kind, root, args.preset, args.steps, args.device)
+        summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device)
+    summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
+    from optimus_policy.evaluation.report import Summary, markdown
+
+    table = markdown(
+        [Summary(**{**s, "success_ci95": tuple(s["success_ci95"])}) for s in summaries]
+    )
+    report = {
+        "dataset": str(root),
+        "demos": args.demos,
+        "preset": args.preset,
+        "steps": args.steps,
+        "episodes": args.episodes,
+        "seeds": args.seeds,
+        "summaries": summaries,
+    }
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "policy_success.json").write_text(json.dumps(report, indent=2))
+    header = (
+        f"# Policies on Optimus/Stack-v0 ({args.demos} TAMP demos, preset {args.preset}, "
+        f"{args.steps} steps, {args.episodes} held-out problems x {args.seeds} seeds)\n\n"
+    )
+    (args.out / "policy_success.md").write_text(header + table + "\n")
+    plot(summaries, args.out / "policy_success.png")
+    print(header + table)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,154 @@
+"""Training throughput: samples per second per preset, data loading from a real dataset.
+
+    uv run python benchmarks/train_throughput.py [--device cuda]
+
+Each preset of ``optimus_transformer_gmm`` trains for a few steps at the paper's batch
+size (16) through LeRobot's own pieces (dataset with ``delta_timestamps``, DataLoader,
+processors, the policy's optimiser preset, gradient clipping), on a real Optimus dataset:
+with two 84x84 cameras for ``30M``/``100M`` and state-only for ``lowdim`` (generated once
+under ``benchmarks/data/`` if missing). ``--device cuda`` uses bf16 autocast. Reports the
+time split into data loading and the update. Writes
+``benchmarks/results/train_throughput[_cuda].{json,md}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+RESULTS = Path(__file__).parent / "results"
+DATA = Path(__file__).parent / "data"
+STEPS = {"lowdim": 200, "30M": 12, "100M": 6}
+
+
+def dataset(cameras: bool) -> Path:
+    from optimus_tamp.datagen.config import DatagenConfig
+    from optimus_tamp.datagen.generate import generate
+
+    root = DATA / ("stack_cameras_20" if cameras else "stack_state_20")
+    if not (root / "meta" / "info.json").exists():
+        generate(
+            DatagenConfig(
+                "Optimus/Stack-v0",
+                20,
+                root.resolve(),
+                workers=2,
+                camera_names=None if cameras else (),
+            )
+        )
+    return root
+
+
+def measure(preset: str, device: str, batch_size: int, workers: int) -> dict:
+    from lerobot.datasets.factory import resolve_delta_timestamps
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
+    from lerobot.policies.factory import make_policy, make_pre_post_processors
+
+    import optimus_policy  # noqa: F401
+    from optimus_policy.transformer_gmm.configuration_transformer_gmm import (
+        OptimusTransformerGMMConfig,
+    )
+
+    root = dataset(cameras=preset != "lowdim")
+    meta = LeRobotDatasetMetadata("optimus/Stack-v0", root=root)
+    config = OptimusTransformerGMMConfig(preset=preset, device=device)
+    policy = make_policy(config, ds_meta=meta)
+    preprocessor, _ = make_pre_post_processors(config, dataset_stats=meta.stats)
+    data = LeRobotDataset(
+        "optimus/Stack-v0", root=root, delta_timestamps=resolve_delta_timestamps(config, meta)
+    )
+    loader = torch.utils.data.DataLoader(
+        data,
+        batch_size=batch_size,
+        shuffle=True,
+        num_workers=workers,
+        drop_last=True,
+        persistent_workers=workers > 0,
+        multiprocessing_context="spawn" if workers else None,
+    )
+    optimizer = config.get_optimizer_preset().build(policy.parameters())
+    autocast = (
+        torch.autocast("cuda", dtype=torch.bfloat16)
+        if device == "cuda"
+        else torch.autocast("cpu", enabled=False)
+    )
+    policy.train()
+    batches = iter(loader)
+    data_times, update_times = [], []
+    for step in range(STEPS[preset] + 2):
+        start = time.perf_counter()
+        try:
+            batch = next(batches)
+        except StopIteration:
+            batches = iter(loader)
+            batch = next(batches)
+        batch = preprocessor(batch)
+        loaded = time.perf_counter()
+        with autocast:
+            loss, _ = policy(batch)
+        optimizer.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(policy.parameters(), config.optimizer_grad_clip_norm)
+        optimizer.step()
+        if device == "cuda":
+            torch.cuda.synchronize()
+        done = time.perf_counter()
+        if step >= 2:  # warm-up: workers spawning, first allocations
+            data_times.append(loaded - start)
+            update_times.append(done - loaded)
+    step_s = float(np.mean(data_times) + np.mean(update_times))
+    return {
+        "preset": preset,
+        "parameters_m": sum(p.numel() for p in policy.parameters()) / 1e6,
+        "batch_size": batch_size,
+        "data_s_per_step": float(np.mean(data_times)),
+        "update_s_per_step": float(np.mean(update_times)),
+        "samples_per_s": batch_size / step_s,
+        "hours_per_100k_steps": 1e5 * step_s / 3600,
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--batch-size", type=int, default=16)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--presets", nargs="+", default=["lowdim", "30M", "100M"])
+    parser.add_argument("--out", type=Path, default=RESULTS)
+    args = parser.parse_args()
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    torch.set_num_threads(args.threads)
+    rows = [measure(p, args.device, args.batch_size, args.workers) for p in args.presets]
+    suffix = "" if args.device == "cpu" else f"_{args.device}"
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"train_throughput{suffix}.json").write_text(
+        json.dumps({"device": args.device, "rows": rows}, indent=2)
+    )
+    lines = [
+        f"# Training throughput ({args.device}, batch {args.batch_size}, "
+        f"{args.workers} loader workers)",
+        "",
+        "| preset | params | samples/s | data s/step | update s/step | h per 100K steps |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['preset']} | {r['parameters_m']:.1f}M | {r['samples_per_s']:.1f} | "
+            f"{r['data_s_per_step']:.3f} | {r['update_s_per_step']:.3f} | "
+            f"{r['hours_per_100k_steps']:.1f} |"
+        )
+    markdown = "\n".join(lines) + "\n"
+    (args.out / f"train_throughput{suffix}.md").write_text(markdown)
+    print(markdown)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

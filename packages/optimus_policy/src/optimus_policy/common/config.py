@@ -1,0 +1,172 @@
+"""What every Optimus policy config shares: presets, inputs, GMM, optimiser and schedule.
+
+Presets fix the transformer size and the inputs; explicit fields override them:
+
+============  ======  ======  =====  =========================================
+preset        layers  heads   dim    inputs
+============  ======  ======  =====  =========================================
+``30M``       6       8       256    every camera + ``observation.state``
+``100M``      12      16      512    every camera + ``observation.state``
+``lowdim``    6       8       256    ``observation.state`` + privileged
+                                     ``observation.environment_state``
+============  ======  ======  =====  =========================================
+
+The names are the paper's nominal sizes; the real parameter counts (README) depend on the
+cameras: with two, ``30M`` has 27.2M parameters and ``100M`` 60.3M, 22.4M of them in the
+two ResNet-18 trunks.
+
+Training defaults follow the paper's training table and the OPTIMUS code: AdamW at 1e-4,
+betas (0.9, 0.99), weight decay 0.01, linear decay to 1e-5 over 100K steps then constant,
+gradient clipping at 1.0, and bf16 autocast on CUDA.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from lerobot.configs import NormalizationMode, PreTrainedConfig
+from lerobot.configs.types import FeatureType
+from lerobot.optim import AdamWConfig
+from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
+
+from optimus_policy.common.schedule import LinearDecaySchedulerConfig
+
+
+@dataclass(frozen=True)
+class Preset:
+    layers: int
+    heads: int
+    dim: int
+    use_images: bool
+    low_dim_keys: tuple[str, ...]
+
+
+PRESETS: dict[str, Preset] = {
+    "30M": Preset(6, 8, 256, True, (OBS_STATE,)),
+    "100M": Preset(12, 16, 512, True, (OBS_STATE,)),
+    "lowdim": Preset(6, 8, 256, False, (OBS_STATE, OBS_ENV_STATE)),
+}
+
+
+@dataclass
+class OptimusPolicyConfig(PreTrainedConfig):
+    """Fields shared by the Optimus policies; subclasses register a policy type."""
+
+    preset: str = "30M"
+    # None = take the preset's value.
+    num_layers: int | None = None
+    num_heads: int | None = None
+    embed_dim: int | None = None
+    use_images: bool | None = None
+    low_dim_keys: list[str] | None = None
+
+    context_length: int = 8
+    crop_size: int | None = 76
+    num_keypoints: int = 32
+    image_feature_dim: int = 64
+    dropout: float = 0.1
+    gmm_modes: int = 5
+    gmm_min_std: float = 1e-4
+    low_noise_eval: bool = True
+    # Rollouts encode only the newest frame and reuse the window's earlier tokens.
+    cache_rollout_tokens: bool = True
+    # "bfloat16" / "float16" / "float32"; None picks bfloat16 on CUDA, float32 elsewhere.
+    dtype: str | None = None
+
+    normalization_mapping: dict[str, NormalizationMode] = field(
+        default_factory=lambda: {
+            # Frames are already floats in [0, 1], as robomimic feeds them.
+            "VISUAL": NormalizationMode.IDENTITY,
+            # z-scored, with the spread floored (``normalization_std_floor``, common/processor).
+            "STATE": NormalizationMode.MEAN_STD,
+            "ENV": NormalizationMode.MEAN_STD,
+            # Actions are in [-1, 1] and the GMM means are tanh-squashed: keep them as is.
+            "ACTION": NormalizationMode.IDENTITY,
+        }
+    )
+
+    # Added to each input's std before dividing: 1 cm / 0.01 rad, far below the spreads
+    # that carry information and far above numerical wobble.
+    normalization_std_floor: float = 1e-2
+
+    optimizer_lr: float = 1e-4
+    optimizer_final_lr: float = 1e-5
+    optimizer_decay_steps: int = 100_000
+    optimizer_betas: tuple[float, float] = (0.9, 0.99)
+    optimizer_weight_decay: float = 0.01
+    optimizer_grad_clip_norm: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.preset not in PRESETS:
+            raise ValueError(f"Unknown preset {self.preset!r}; choose one of {sorted(PRESETS)}.")
+        preset = PRESETS[self.preset]
+        self.num_layers = preset.layers if self.num_layers is None else self.num_layers
+        self.num_heads = preset.heads if self.num_heads is None else self.num_heads
+        self.embed_dim = preset.dim if self.embed_dim is None else self.embed_dim
+        self.use_images = preset.use_images if self.use_images is None else self.use_images
+        if self.low_dim_keys is None:
+            self.low_dim_keys = list(preset.low_dim_keys)
+        if self.dtype is None:
+            self.dtype = "bfloat16" if str(self.device).startswith("cuda") else "float32"
+        if self.dtype not in ("bfloat16", "float16", "float32"):
+            raise ValueError(f"dtype must be bfloat16, float16 or float32, got {self.dtype!r}.")
+        if not self.normalization_std_floor > 0:
+            raise ValueError("normalization_std_floor must be positive.")
+        if self.context_length < 1:
+            raise ValueError("context_length must be at least 1.")
+
+    # --- inputs ---------------------------------------------------------------------------
+    @property
+    def camera_keys(self) -> list[str]:
+        return sorted(self.image_features) if self.use_images else []
+
+    def low_dim_sizes(self) -> dict[str, int]:
+        assert self.low_dim_keys is not None
+        return {key: int(self.input_features[key].shape[0]) for key in self.low_dim_keys}
+
+    @property
+    def action_dim(self) -> int:
+        return int(self.output_features[ACTION].shape[0])
+
+    def validate_features(self) -> None:
+        if ACTION not in self.output_features:
+            raise ValueError("The dataset has no 'action' feature to imitate.")
+        missing = [k for k in self.low_dim_keys or [] if k not in self.input_features]
+        if missing:
+            have = sorted(self.input_features)
+            raise ValueError(
+                f"Preset {self.preset!r} needs inputs {missing}, which the dataset lacks (it has "
+                f"{have}). Pick another preset or set --policy.low_dim_keys."
+            )
+        if self.use_images and not self.image_features:
+            raise ValueError(
+                f"Preset {self.preset!r} uses cameras but the dataset has none; use "
+                "--policy.preset=lowdim for state-only datasets."
+            )
+        shapes = {tuple(self.input_features[k].shape) for k in self.camera_keys}
+        if len(shapes) > 1:
+            raise ValueError(f"All cameras must have the same image shape, got {sorted(shapes)}.")
+        for key in self.low_dim_keys or []:
+            feature = self.input_features[key]
+            if feature.type not in (FeatureType.STATE, FeatureType.ENV) or len(feature.shape) != 1:
+                raise ValueError(f"{key} is not a flat state vector ({feature}).")
+
+    # --- LeRobot training presets -------------------------------------------------------
+    def get_optimizer_preset(self) -> AdamWConfig:
+        return AdamWConfig(
+            lr=self.optimizer_lr,
+            betas=self.optimizer_betas,
+            weight_decay=self.optimizer_weight_decay,
+            grad_clip_norm=self.optimizer_grad_clip_norm,
+        )
+
+    def get_scheduler_preset(self) -> LinearDecaySchedulerConfig:
+        return LinearDecaySchedulerConfig(
+            decay_steps=self.optimizer_decay_steps,
+            final_ratio=self.optimizer_final_lr / self.optimizer_lr,
+        )
+
+    @property
+    def reward_delta_indices(self) -> None:
+        return None

@@ -1,0 +1,64 @@
+"""The Gaussian-mixture action head and its likelihood (robomimic's GMM, K = 5).
+
+Means go through ``tanh`` (actions live in [-1, 1]), scales through ``softplus`` plus a
+floor of 1e-4, and mixture weights are logits. Training minimises ``-log p(a)``. At
+evaluation robomimic's *low-noise* mode sets every scale to the floor, so the action is
+(almost exactly) the mean of a sampled mode: the policy commits to one behaviour instead
+of averaging modes or adding noise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+
+@dataclass
+class GMMParams:
+    means: torch.Tensor  # (..., K, A)
+    scales: torch.Tensor  # (..., K, A)
+    logits: torch.Tensor  # (..., K)
+
+
+class GMMHead(nn.Module):
+    def __init__(self, in_dim: int, action_dim: int, modes: int = 5, min_std: float = 1e-4):
+        super().__init__()
+        self.modes, self.action_dim, self.min_std = modes, action_dim, min_std
+        self.mean = nn.Linear(in_dim, modes * action_dim)
+        self.scale = nn.Linear(in_dim, modes * action_dim)
+        self.logits = nn.Linear(in_dim, modes)
+
+    def forward(self, h: torch.Tensor) -> GMMParams:
+        shape = (*h.shape[:-1], self.modes, self.action_dim)
+        return GMMParams(
+            means=torch.tanh(self.mean(h)).view(shape),
+            scales=(F.softplus(self.scale(h)) + self.min_std).view(shape),
+            logits=self.logits(h),
+        )
+
+
+def gmm_log_prob(params: GMMParams, actions: torch.Tensor) -> torch.Tensor:
+    """``log p(actions)`` of the mixture; ``actions`` is ``(..., A)``, the result ``(...)``."""
+    diff = (actions.unsqueeze(-2) - params.means) / params.scales
+    component = -0.5 * diff.pow(2).sum(-1) - params.scales.log().sum(-1)
+    component = component - 0.5 * params.means.shape[-1] * math.log(2 * math.pi)
+    return torch.logsumexp(component + params.logits.log_softmax(-1), dim=-1)
+
+
+def gmm_sample(
+    params: GMMParams, low_noise: bool, generator: torch.Generator | None = None
+) -> torch.Tensor:
+    """One action per batch element: a sampled mode, plus noise (tiny if ``low_noise``)."""
+    probabilities = params.logits.softmax(-1).reshape(-1, params.logits.shape[-1])
+    modes = torch.multinomial(probabilities, 1, generator=generator).view(params.logits.shape[:-1])
+    index = modes[..., None, None].expand(*modes.shape, 1, params.means.shape[-1])
+    mean = params.means.gather(-2, index).squeeze(-2)
+    scale = params.scales.gather(-2, index).squeeze(-2)
+    if low_noise:
+        scale = torch.full_like(scale, 1e-4)
+    noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
+    return mean + scale * noise

@@ -1,0 +1,83 @@
+"""robomimic's visual encoder: a ResNet-18 trunk, a spatial softmax and a linear layer.
+
+The trunk is torchvision's ResNet-18 without its pooling and classifier, built with
+``weights=None``: nothing is downloaded, and OPTIMUS trains the encoders from scratch.
+Images arrive as floats in [0, 1] (not ImageNet-normalised), as in robomimic.
+"""
+
+from __future__ import annotations
+
+import torch
+import torchvision
+from torch import nn
+
+
+class SpatialSoftmax(nn.Module):
+    """Keypoints from a feature map: the softmax-weighted mean x, y of learned channels.
+
+    A 1x1 convolution makes ``num_keypoints`` attention maps; each map's expected
+    coordinate (in [-1, 1]) is a keypoint. Output: ``(B, 2 * num_keypoints)``.
+    """
+
+    def __init__(self, in_channels: int, height: int, width: int, num_keypoints: int = 32) -> None:
+        super().__init__()
+        self.keypoints = nn.Conv2d(in_channels, num_keypoints, kernel_size=1)
+        ys, xs = torch.meshgrid(
+            torch.linspace(-1.0, 1.0, height), torch.linspace(-1.0, 1.0, width), indexing="ij"
+        )
+        self.register_buffer("pos_x", xs.reshape(1, 1, -1), persistent=False)
+        self.register_buffer("pos_y", ys.reshape(1, 1, -1), persistent=False)
+        self.num_keypoints = num_keypoints
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        attention = self.keypoints(features).flatten(2).softmax(dim=-1)  # (B, K, H*W)
+        x = (attention * self.pos_x).sum(-1)
+        y = (attention * self.pos_y).sum(-1)
+        return torch.stack([x, y], dim=-1).flatten(1)
+
+
+class VisualEncoder(nn.Module):
+    """One camera: ResNet-18 trunk -> SpatialSoftmax(32) -> Linear to ``feature_dim``."""
+
+    def __init__(self, image_size: tuple[int, int], num_keypoints: int = 32, feature_dim: int = 64):
+        super().__init__()
+        resnet = torchvision.models.resnet18(weights=None)
+        # Plain contiguous weights: channels_last ones make AdamW's moments non-contiguous,
+        # which LeRobot's safetensors checkpoints refuse, and measured no faster here.
+        self.trunk = nn.Sequential(*list(resnet.children())[:-2])
+        with torch.no_grad():
+            channels, height, width = self.trunk(torch.zeros(1, 3, *image_size)).shape[1:]
+        self.pool = SpatialSoftmax(channels, height, width, num_keypoints)
+        self.project = nn.Linear(2 * num_keypoints, feature_dim)
+        self.feature_dim = feature_dim
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        """``(N, 3, H, W)`` in [0, 1] -> ``(N, feature_dim)``."""
+        features = self.trunk(images.contiguous())
+        return self.project(self.pool(features))
+
+
+def crop_images(
+    images: torch.Tensor, size: int, random: bool, generator: torch.Generator | None = None
+):
+    """Crop ``(N, C, H, W)`` images to ``size`` x ``size``: random per image, or centred.
+
+    robomimic crops 84x84 frames to 76x76 at random during training and in the centre at
+    evaluation, so train and test see the same scale.
+    """
+    height, width = images.shape[-2:]
+    if size > min(height, width):
+        raise ValueError(f"Crop {size} is larger than the {height}x{width} images.")
+    if size == height and size == width:
+        return images
+    if not random:
+        top, left = (height - size) // 2, (width - size) // 2
+        return images[..., top : top + size, left : left + size]
+    count = images.shape[0]
+    tops = torch.randint(0, height - size + 1, (count,), generator=generator, device=images.device)
+    lefts = torch.randint(0, width - size + 1, (count,), generator=generator, device=images.device)
+    rows = tops[:, None] + torch.arange(size, device=images.device)[None]  # (N, size)
+    cols = lefts[:, None] + torch.arange(size, device=images.device)[None]
+    index = torch.arange(count, device=images.device)[:, None, None]
+    # Gather (N, C, size, size) with advanced indexing on the spatial dims.
+    return images.permute(0, 2, 3, 1)[index, rows[:, :, None], cols[:, None, :]].permute(0, 3, 1, 2)

@@ -1,0 +1,192 @@
+"""``optimus-eval``: the paper's protocol on held-out TAMP problems.
+
+    optimus-eval --policy outputs/train/stack/checkpoints/last/pretrained_model \\
+        --dataset data/stack --episodes 50 --seeds 3 [--expert] [--videos]
+
+Resets the env (the one the dataset was generated in, with the same kwargs) to the initial
+simulator states of the dataset's validation episodes, rolls the policy out once per
+seed, and reports the success rate with a 95% interval over seeds and the per-action
+latency. ``--expert`` also runs the TAMP expert from the same states (the paper's
+OPTIMUS-versus-TAMP comparison). Needs ``optimus-policy[sim]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from dataclasses import asdict
+from pathlib import Path
+
+from tqdm import tqdm
+
+from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
+from optimus_policy.evaluation.report import Summary, markdown, summarise
+from optimus_policy.evaluation.rollout import EpisodeResult, run_expert_episode, run_policy_episode
+
+
+def resolve_checkpoint(path: Path) -> Path:
+    """A ``pretrained_model`` directory from a checkpoint, a training output dir, or itself."""
+    for candidate in (
+        path,
+        path / "pretrained_model",
+        path / "checkpoints" / "last" / "pretrained_model",
+    ):
+        if (candidate / "config.json").is_file() and (candidate / "model.safetensors").is_file():
+            return candidate
+    raise FileNotFoundError(
+        f"No policy checkpoint (config.json and model.safetensors) at {path}; pass a "
+        "pretrained_model directory or a lerobot-train output directory."
+    )
+
+
+def load_policy(path: Path, device: str | None):
+    from lerobot.configs import PreTrainedConfig
+    from lerobot.policies.factory import get_policy_class, make_pre_post_processors
+
+    import optimus_policy  # noqa: F401  (registers the policy types)
+
+    checkpoint = resolve_checkpoint(path)
+    config = PreTrainedConfig.from_pretrained(checkpoint)
+    if device is not None:
+        config.device = device
+    policy = get_policy_class(config.type).from_pretrained(checkpoint, config=config)
+    policy.eval()
+    preprocessor, postprocessor = make_pre_post_processors(
+        config,
+        pretrained_path=str(checkpoint),
+        preprocessor_overrides={"device_processor": {"device": config.device}},
+    )
+    return policy, preprocessor, postprocessor, config
+
+
+def _make_env(env_id: str, kwargs: dict, videos: bool):
+    try:
+        import optimus_envs
+    except ImportError as error:
+        raise SystemExit(
+            "optimus-eval needs the simulator: pip install 'optimus-policy[sim]'."
+        ) from error
+    return optimus_envs.make(env_id, **kwargs, render_mode="rgb_array" if videos else None)
+
+
+def _write_videos(results: list[EpisodeResult], directory: Path, name: str) -> list[str]:
+    from optimus_envs.video import write_mp4
+
+    paths = []
+    for result in results:
+        if result.frames:
+            outcome = "success" if result.success else "failure"
+            path = (
+                directory / f"{name}_episode{result.episode_index}_seed{result.seed}_{outcome}.mp4"
+            )
+            paths.append(str(write_mp4(result.frames, path)))
+            result.frames.clear()
+    return paths
+
+
+def evaluate(args: argparse.Namespace) -> dict:
+    env_id, env_kwargs = dataset_env_kwargs(args.dataset)
+    if args.env is not None and args.env != env_id:
+        raise ValueError(f"{args.dataset} was generated in {env_id}, not {args.env}.")
+    problems = validation_problems(args.dataset, args.episodes)
+    seeds = list(range(args.seed, args.seed + args.seeds))
+    report: dict = {
+        "env_id": env_id,
+        "dataset": str(args.dataset),
+        "episodes": len(problems),
+        "seeds": seeds,
+        "summaries": [],
+        "videos": [],
+    }
+    summaries: list[Summary] = []
+    if args.policy is not None:
+        policy, preprocessor, postprocessor, config = load_policy(args.policy, args.device)
+        env = _make_env(env_id, env_kwargs, args.videos)
+        results = []
+        for seed in seeds:
+            for problem in tqdm(
+                problems, desc=f"policy seed {seed}", unit="episode", total=len(problems)
+            ):
+                record = args.videos and seed == seeds[0]
+                results.append(
+                    run_policy_episode(
+                        env,
+                        policy,
+                        preprocessor,
+                        postprocessor,
+                        problem.sim_state,
+                        seed,
+                        problem.episode_index,
+                        record,
+                    )
+                )
+            report["videos"] += _write_videos(results, args.out / "videos", config.type)
+        env.close()
+        summaries.append(summarise(f"{config.type} ({config.preset})", results))
+        report["policy"] = str(resolve_checkpoint(args.policy))
+        report["episode_results"] = [
+            {"episode": r.episode_index, "seed": r.seed, "success": r.success, "steps": r.steps}
+            for r in results
+        ]
+    if args.expert:
+        from optimus_tamp.execution.expert import TampExpert
+
+        state_kwargs = dict(env_kwargs, obs_type="state")
+        state_kwargs.pop("camera_names", None)
+        state_kwargs.pop("image_size", None)
+        expert = TampExpert(_make_env(env_id, state_kwargs, args.videos))
+        results = []
+        for seed in seeds:
+            for problem in tqdm(problems, desc=f"TAMP expert seed {seed}", unit="episode"):
+                record = args.videos and seed == seeds[0]
+                results.append(
+                    run_expert_episode(
+                        expert, problem.sim_state, seed, problem.episode_index, record
+                    )
+                )
+            report["videos"] += _write_videos(results, args.out / "videos", "tamp_expert")
+        summaries.append(summarise("TAMP expert", results))
+    report["summaries"] = [asdict(s) for s in summaries]
+    report["table"] = markdown(summaries)
+    return report
+
+
+def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
+    parser = parser or argparse.ArgumentParser(
+        prog="optimus-eval", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument(
+        "--policy", type=Path, default=None, help="checkpoint or training output dir"
+    )
+    parser.add_argument("--dataset", type=Path, required=True, help="the dataset it was trained on")
+    parser.add_argument("--env", default=None, help="check the dataset's env id (optional)")
+    parser.add_argument("--episodes", type=int, default=50, help="validation problems")
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0, help="first seed")
+    parser.add_argument("--expert", action="store_true", help="also run the TAMP expert")
+    parser.add_argument("--videos", action="store_true", help="mp4 of every first-seed episode")
+    parser.add_argument("--device", default=None)
+    parser.add_argument("--out", type=Path, default=Path("outputs/eval"))
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    return run(build_parser().parse_args(argv))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Evaluate, write ``eval.json`` and print the table."""
+    if args.policy is None and not args.expert:
+        raise SystemExit("Nothing to evaluate: pass --policy and/or --expert.")
+    report = evaluate(args)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "eval.json").write_text(json.dumps(report, indent=2))
+    print(report["table"])
+    print(f"Wrote {args.out / 'eval.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

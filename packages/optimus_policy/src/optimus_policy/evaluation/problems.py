@@ -1,0 +1,80 @@
+"""The evaluation problems: the initial simulator states of a dataset's validation episodes.
+
+The paper evaluates on held-out TAMP problems. Every Optimus dataset stores the exact
+float64 simulator state per frame (``sim_state``) and a per-episode split, so the env can
+be reset bitwise to the start of each validation episode.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from optimus_policy.splits import episode_splits
+
+SIM_STATE_KEY = "sim_state"
+
+
+@dataclass(frozen=True)
+class Problem:
+    episode_index: int
+    seed: int | None
+    sim_state: np.ndarray
+
+
+def _episode_table(root: Path):
+    return pq.read_table(sorted((root / "meta" / "episodes").rglob("*.parquet")))
+
+
+def dataset_env_kwargs(root: Path) -> tuple[str, dict]:
+    """The env id and kwargs the dataset was generated with (``gen/env_*`` columns)."""
+    table = _episode_table(root)
+    if "gen/env_id" not in table.column_names:
+        raise ValueError(f"{root} was not made by optimus-datagen (no gen/env_id column).")
+    env_id = table.column("gen/env_id")[0].as_py()
+    kwargs = json.loads(table.column("gen/env_kwargs")[0].as_py())
+    return env_id, kwargs
+
+
+def validation_problems(root: Path, count: int, split: str = "validation") -> list[Problem]:
+    """The first ``count`` episodes of ``split``, with their initial simulator states."""
+    root = Path(root)
+    episodes = episode_splits(root).get(split, [])
+    if not episodes:
+        raise ValueError(f"{root} has no {split!r} episodes to evaluate on.")
+    if count > len(episodes):
+        raise ValueError(
+            f"{root} has {len(episodes)} {split} episodes, fewer than the {count} requested; "
+            "generate more demos or pass a smaller --episodes."
+        )
+    chosen = episodes[:count]
+    meta = _episode_table(root)
+    seeds = {}
+    if "gen/seed" in meta.column_names:
+        seeds = dict(
+            zip(
+                meta.column("episode_index").to_pylist(),
+                meta.column("gen/seed").to_pylist(),
+                strict=True,
+            )
+        )
+    data = pq.read_table(
+        sorted((root / "data").rglob("*.parquet")),
+        columns=["episode_index", "frame_index", SIM_STATE_KEY],
+        filters=[("frame_index", "==", 0)],
+    )
+    if SIM_STATE_KEY not in data.column_names:
+        raise ValueError(f"{root} stores no {SIM_STATE_KEY!r}: the simulator cannot be restored.")
+    problems = []
+    for episode in chosen:
+        rows = data.filter(pc.equal(data.column("episode_index"), episode))
+        if rows.num_rows != 1:
+            raise ValueError(f"Episode {episode} of {root} has no first frame.")
+        state = np.array(rows.column(SIM_STATE_KEY)[0].as_py(), dtype=np.float64)
+        problems.append(Problem(episode, seeds.get(episode), state))
+    return problems

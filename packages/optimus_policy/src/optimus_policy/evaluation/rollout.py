@@ -1,0 +1,88 @@
+"""Run a LeRobot policy (or the TAMP expert) from given simulator states, timing each action.
+
+The observation path is LeRobot's own: ``preprocess_observation`` (env dict -> policy
+keys), the policy's preprocessor (normalisation), ``select_action``, and the
+postprocessor. The per-action latency covers all of it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+
+@dataclass
+class EpisodeResult:
+    episode_index: int
+    seed: int
+    success: bool
+    steps: int
+    action_latencies_s: list[float] = field(default_factory=list)
+    frames: list[np.ndarray] = field(default_factory=list)
+
+
+def run_policy_episode(
+    env,
+    policy,
+    preprocessor,
+    postprocessor,
+    sim_state,
+    seed,
+    episode_index,
+    record_video: bool = False,
+) -> EpisodeResult:
+    from lerobot.envs.utils import preprocess_observation
+
+    torch.manual_seed(seed)
+    observation, _ = env.reset(options={"sim_state": sim_state})
+    policy.reset()
+    result = EpisodeResult(episode_index, seed, False, 0)
+    if record_video:
+        result.frames.append(env.render())
+    while True:
+        started = time.perf_counter()
+        batch = preprocessor(preprocess_observation(observation))
+        action = postprocessor(policy.select_action(batch))
+        action = action[0].to(torch.float32).numpy()
+        result.action_latencies_s.append(time.perf_counter() - started)
+        observation, _, terminated, truncated, info = env.step(action)
+        result.steps += 1
+        if record_video:
+            result.frames.append(env.render())
+        if terminated or truncated:
+            result.success = bool(info["is_success"])
+            return result
+
+
+def run_expert_episode(
+    expert, sim_state, seed, episode_index, record_video: bool = False
+) -> EpisodeResult:
+    """The TAMP expert from the same state; its latency is plan time plus control, per action.
+
+    An expert that cannot plan (or runs out of replans) fails the episode.
+    """
+    from optimus_tamp.execution.expert import ExpertFailure
+
+    expert.reset(seed=seed, options={"sim_state": sim_state})
+    result = EpisodeResult(episode_index, seed, False, 0)
+    if record_video:
+        result.frames.append(expert.render())
+    info: dict = {"is_success": False}
+    try:
+        while True:
+            _, _, terminated, truncated, info = expert.step(expert.expert_action())
+            result.steps += 1
+            if record_video:
+                result.frames.append(expert.render())
+            if terminated or truncated:
+                break
+    except ExpertFailure:
+        info = {"is_success": False}
+    stats = expert.expert_info()
+    per_action = (stats["plan_time_s"] + stats["compute_time_s"]) / max(result.steps, 1)
+    result.success = bool(info["is_success"])
+    result.action_latencies_s = [per_action] * max(result.steps, 1)
+    return result

@@ -1,0 +1,152 @@
+"""``optimus-train``: LeRobot's own training pipeline with the OPTIMUS defaults.
+
+    optimus-train --dataset data/stack --policy optimus_transformer_gmm --preset lowdim \\
+        --steps 100000 --out outputs/train/stack_lowdim
+
+It runs ``lerobot-train`` (no training loop of ours) and prints the exact command, so the
+run can be reproduced or extended with any LeRobot flag (``--`` passes the rest through).
+What this wrapper adds: plugin discovery of the Optimus policies, training on the dataset's
+*train* episodes only (the validation ones stay unseen for ``optimus-eval``), the paper's
+batch size (16), no Hub push and no W&B, and CUDA with bf16 autocast when a GPU is present.
+The optimiser, schedule and gradient clipping come from the policy's LeRobot presets.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+from optimus_policy import POLICY_TYPES
+from optimus_policy.splits import episode_splits
+
+PAPER_BATCH_SIZE = 16
+
+
+def default_device() -> str:
+    import torch
+
+    return "cuda" if torch.cuda.is_available() else "cpu"
+
+
+def lerobot_train_command(args: argparse.Namespace, extra: list[str]) -> list[str]:
+    root = args.dataset.resolve()
+    train_episodes = episode_splits(root)["train"]
+    if not train_episodes:
+        raise ValueError(f"{root} has no train episodes.")
+    device = args.device or default_device()
+    command = [
+        sys.executable,
+        "-m",
+        "lerobot.scripts.lerobot_train",
+        "--policy.discover_packages_path=optimus_policy",
+        f"--policy.type={args.policy}",
+        f"--policy.preset={args.preset}",
+        f"--policy.device={device}",
+        "--policy.push_to_hub=false",
+        f"--dataset.repo_id={args.repo_id}",
+        f"--dataset.root={root}",
+        f"--dataset.episodes=[{','.join(map(str, train_episodes))}]",
+        f"--output_dir={args.out.resolve()}",
+        f"--steps={args.steps}",
+        f"--batch_size={args.batch_size}",
+        f"--num_workers={args.num_workers}",
+        f"--save_freq={args.save_freq or args.steps}",
+        f"--log_freq={args.log_freq}",
+        f"--seed={args.seed}",
+        "--wandb.enable=false",
+    ]
+    if args.decay_steps is not None:
+        command.append(f"--policy.optimizer_decay_steps={args.decay_steps}")
+    return command + extra
+
+
+def last_checkpoint(out: Path) -> Path | None:
+    """The ``checkpoints/last/pretrained_model`` of a LeRobot run dir, if it saved one."""
+    path = Path(out) / "checkpoints" / "last" / "pretrained_model"
+    return path if (path / "train_config.json").exists() else None
+
+
+def checkpoint_step(checkpoint: Path) -> int:
+    """The optimiser step a LeRobot checkpoint was saved at."""
+    import json
+
+    state = checkpoint.parent / "training_state" / "training_step.json"
+    return int(json.loads(state.read_text())["step"])
+
+
+def resume_command(out: Path, extra: list[str]) -> list[str]:
+    """``lerobot-train --resume`` from the last checkpoint of ``out``, as LeRobot documents."""
+    checkpoint = last_checkpoint(out)
+    if checkpoint is None:
+        raise FileNotFoundError(
+            f"{out} has no checkpoints/last/pretrained_model/train_config.json to resume from; "
+            "delete it and start again."
+        )
+    return [
+        sys.executable,
+        "-m",
+        "lerobot.scripts.lerobot_train",
+        "--policy.discover_packages_path=optimus_policy",
+        f"--config_path={checkpoint / 'train_config.json'}",
+        "--resume=true",
+        *extra,
+    ]
+
+
+def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
+    parser = parser or argparse.ArgumentParser(
+        prog="optimus-train", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("--dataset", type=Path, required=True, help="LeRobot dataset root")
+    parser.add_argument("--repo-id", default="optimus/dataset", help="the dataset's LeRobot id")
+    parser.add_argument("--policy", default="optimus_transformer_gmm", choices=POLICY_TYPES)
+    parser.add_argument("--preset", default="30M", choices=("30M", "100M", "lowdim"))
+    parser.add_argument("--steps", type=int, default=100_000)
+    parser.add_argument("--batch-size", type=int, default=PAPER_BATCH_SIZE)
+    parser.add_argument(
+        "--decay-steps",
+        type=int,
+        default=None,
+        help="learning-rate decay length (default: the policy's, 100K)",
+    )
+    parser.add_argument("--device", default=None, help="cuda or cpu (default: cuda if present)")
+    parser.add_argument("--num-workers", type=int, default=min(2, os.cpu_count() or 1))
+    parser.add_argument("--save-freq", type=int, default=None, help="default: only at the end")
+    parser.add_argument("--log-freq", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--out", type=Path, required=True, help="LeRobot output_dir (new)")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in --out from its last checkpoint (other flags are ignored)",
+    )
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    extra = argv[argv.index("--") + 1 :] if "--" in argv else []
+    own = argv[: argv.index("--")] if "--" in argv else argv
+    return run(build_parser().parse_args(own), extra)
+
+
+def run(args: argparse.Namespace, extra: list[str]) -> int:
+    """Run ``lerobot-train`` for parsed ``args`` plus ``extra`` LeRobot flags."""
+    command = resume_command(args.out, extra) if args.resume else lerobot_train_command(args, extra)
+    printable = [shlex.quote(c) for c in command]
+    print("Running:", " ".join(printable), flush=True)
+    env = os.environ | {"HF_HUB_OFFLINE": os.environ.get("HF_HUB_OFFLINE", "1")}
+    if not args.resume and args.preset == "lowdim" and (args.device or default_device()) == "cpu":
+        # The lowdim model's matmuls are too small to split: on two cores one intra-op
+        # thread trains at 14 steps/s where the default two manage 9 (thread contention
+        # with the data-loading worker).
+        env.setdefault("OMP_NUM_THREADS", "1")
+    return subprocess.run(command, env=env, check=False).returncode
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,134 @@
+"""The main job: TAMP data, a Transformer-GMM trained on it, and both evaluated.
+
+``optimus quickstart`` on its embedded default (``Optimus/Stack-v0``):
+
+1. a TAMP expert video (``rollout/``);
+2. ``--num-demos`` TAMP demonstrations into a LeRobot dataset (``dataset/``; state-only
+   for the ``lowdim`` preset, with cameras otherwise);
+3. ``lerobot-train`` of ``optimus_transformer_gmm`` for ``--steps`` (``train/``);
+4. ``optimus-eval`` of the policy and of the TAMP expert on the dataset's validation
+   problems (``eval/``), ending in one table.
+
+The defaults fit in about 15 minutes on two CPU cores; the same command scales up with
+``--num-demos 1000 --steps 100000 --preset 30M --device cuda``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+DEFAULT_ENV = "Optimus/Stack-v0"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--num-demos", type=int, default=100)
+    parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--preset", default="lowdim", choices=("lowdim", "30M", "100M"))
+    parser.add_argument("--device", default=None, help="cuda or cpu (default: cuda if present)")
+    parser.add_argument("--workers", type=int, default=2, help="data-generation processes")
+    parser.add_argument("--eval-seeds", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path("outputs/quickstart"))
+
+
+def run(args: argparse.Namespace) -> int:
+    from optimus_envs.rollout import format_summary
+    from optimus_policy.evaluation.cli import build_parser as eval_parser
+    from optimus_policy.evaluation.cli import evaluate
+    from optimus_tamp.datagen.config import DatagenConfig
+    from optimus_tamp.datagen.generate import generate
+    from optimus_tamp.rollout import expert_rollout
+
+    out = args.out.resolve()
+    print(format_summary(expert_rollout(DEFAULT_ENV, args.seed, out / "rollout")))
+
+    dataset = out / "dataset"
+    cameras = () if args.preset == "lowdim" else None
+    summary = generate(
+        DatagenConfig(
+            DEFAULT_ENV,
+            args.num_demos,
+            dataset,
+            seed=args.seed,
+            workers=args.workers,
+            camera_names=cameras,
+        )
+    )
+    print(summary.table())
+
+    train = out / "train"
+    if _train(train, dataset, args) != 0:
+        return 1
+
+    episodes = _validation_count(dataset)
+    eval_args = eval_parser().parse_args(
+        [
+            "--policy",
+            str(train),
+            "--dataset",
+            str(dataset),
+            "--episodes",
+            str(episodes),
+            "--seeds",
+            str(args.eval_seeds),
+            "--expert",
+            "--out",
+            str(out / "eval"),
+        ]
+        + (["--device", args.device] if args.device else [])
+    )
+    report = evaluate(eval_args)
+    (out / "eval").mkdir(parents=True, exist_ok=True)
+    (out / "eval" / "eval.json").write_text(json.dumps(report, indent=2))
+    print(
+        f"\n{DEFAULT_ENV}: {summary.kept} TAMP demos, {args.steps} training steps, "
+        f"{episodes} held-out problems x {args.eval_seeds} seeds\n"
+    )
+    print(report["table"])
+    return 0
+
+
+def _train(train: Path, dataset: Path, args: argparse.Namespace) -> int:
+    """Train, resume an interrupted run from its last checkpoint, or reuse a finished one."""
+    import shutil
+
+    from optimus_policy.train import checkpoint_step, last_checkpoint
+    from optimus_policy.train import main as train_main
+
+    checkpoint = last_checkpoint(train)
+    if checkpoint is not None and checkpoint_step(checkpoint) >= args.steps:
+        print(f"Reusing the finished run in {train}.")
+        return 0
+    if checkpoint is not None:
+        print(f"Resuming {train} from step {checkpoint_step(checkpoint)}.")
+        return train_main(["--dataset", str(dataset), "--out", str(train), "--resume"])
+    if train.exists():
+        # Killed before its first checkpoint: nothing in it can be resumed.
+        shutil.rmtree(train)
+    command = [
+        "--dataset",
+        str(dataset),
+        "--repo-id",
+        "optimus/Stack-v0",
+        "--preset",
+        args.preset,
+        "--steps",
+        str(args.steps),
+        "--save-freq",
+        str(max(1, min(args.steps, 1000))),
+        "--log-freq",
+        "500",
+        "--out",
+        str(train),
+    ]
+    if args.device:
+        command += ["--device", args.device]
+    return train_main(command)
+
+
+def _validation_count(dataset: Path) -> int:
+    from optimus_policy.splits import episode_splits
+
+    return len(episode_splits(dataset)["validation"])

@@ -1,0 +1,68 @@
+"""Policy configs and batches built from plain feature descriptions (no dataset needed)."""
+
+import pytest
+import torch
+from lerobot.configs.types import FeatureType, PolicyFeature
+
+import optimus_policy  # noqa: F401  (registers the policy types)
+from optimus_policy.bc_mlp.configuration_bc_mlp import OptimusBCMLPConfig
+from optimus_policy.bc_mlp.modeling_bc_mlp import OptimusBCMLPPolicy
+from optimus_policy.bc_rnn.configuration_bc_rnn import OptimusBCRNNConfig
+from optimus_policy.bc_rnn.modeling_bc_rnn import OptimusBCRNNPolicy
+from optimus_policy.bet.configuration_bet import OptimusBeTConfig
+from optimus_policy.bet.modeling_bet import OptimusBeTPolicy
+from optimus_policy.transformer_gmm.configuration_transformer_gmm import OptimusTransformerGMMConfig
+from optimus_policy.transformer_gmm.modeling_transformer_gmm import OptimusTransformerGMMPolicy
+
+POLICIES = {
+    "optimus_transformer_gmm": (OptimusTransformerGMMConfig, OptimusTransformerGMMPolicy),
+    "optimus_bc_mlp": (OptimusBCMLPConfig, OptimusBCMLPPolicy),
+    "optimus_bc_rnn": (OptimusBCRNNConfig, OptimusBCRNNPolicy),
+    "optimus_bet": (OptimusBeTConfig, OptimusBeTPolicy),
+}
+ACTION_DIM = 7
+
+
+def input_features(cameras: int = 2, image_size: int = 84) -> dict[str, PolicyFeature]:
+    features = {
+        f"observation.images.{name}": PolicyFeature(FeatureType.VISUAL, (3, image_size, image_size))
+        for name in ("front", "wrist")[:cameras]
+    }
+    features["observation.state"] = PolicyFeature(FeatureType.STATE, (9,))
+    features["observation.environment_state"] = PolicyFeature(FeatureType.ENV, (14,))
+    return features
+
+
+def make_policy(kind: str = "optimus_transformer_gmm", cameras: int = 2, **overrides):
+    config_class, policy_class = POLICIES[kind]
+    config = config_class(
+        device="cpu",
+        input_features=input_features(cameras),
+        output_features={"action": PolicyFeature(FeatureType.ACTION, (ACTION_DIM,))},
+        **overrides,
+    )
+    return policy_class(config)
+
+
+def training_batch(policy, batch_size: int = 4, seed: int = 0) -> dict[str, torch.Tensor]:
+    """Random inputs shaped as LeRobot delivers them for this policy's delta indices."""
+    generator = torch.Generator().manual_seed(seed)
+    config = policy.config
+    steps = len(config.observation_delta_indices or [0])
+    batch = {}
+    for key, feature in config.input_features.items():
+        shape = (
+            (batch_size, steps, *feature.shape)
+            if config.observation_delta_indices
+            else (batch_size, *feature.shape)
+        )
+        batch[key] = torch.rand(shape, generator=generator)
+    actions = len(config.action_delta_indices)
+    batch["action"] = torch.rand(batch_size, actions, ACTION_DIM, generator=generator) * 1.6 - 0.8
+    batch["action_is_pad"] = torch.zeros(batch_size, actions, dtype=torch.bool)
+    return batch
+
+
+@pytest.fixture(autouse=True)
+def _two_threads():
+    torch.set_num_threads(2)

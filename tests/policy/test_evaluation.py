@@ -1,0 +1,74 @@
+"""``optimus-eval`` end to end: a tiny TAMP dataset, a briefly trained policy, held-out problems."""
+
+import json
+
+import numpy as np
+import pytest
+
+from optimus_policy.evaluation.cli import main as eval_main
+from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
+from optimus_policy.train import main as train_main
+from optimus_tamp.datagen.config import DatagenConfig
+from optimus_tamp.datagen.generate import generate
+
+
+@pytest.fixture(scope="module")
+def tamp_dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tamp") / "stack"
+    generate(DatagenConfig("Optimus/Stack-v0", num_demos=3, out=out, seed=5, camera_names=()))
+    return out
+
+
+def test_validation_problems_restore_their_episodes(tamp_dataset):
+    env_id, kwargs = dataset_env_kwargs(tamp_dataset)
+    assert env_id == "Optimus/Stack-v0" and kwargs["obs_type"] == "state"
+    (problem,) = validation_problems(tamp_dataset, 1)
+    assert problem.sim_state.dtype == np.float64 and problem.seed is not None
+    with pytest.raises(ValueError, match="fewer than"):
+        validation_problems(tamp_dataset, 5)
+
+
+def test_train_then_evaluate_with_the_expert(tamp_dataset, tmp_path):
+    run = tmp_path / "run"
+    code = train_main(
+        [
+            "--dataset",
+            str(tamp_dataset),
+            "--preset",
+            "lowdim",
+            "--steps",
+            "2",
+            "--num-workers",
+            "0",
+            "--out",
+            str(run),
+        ]
+    )
+    assert code == 0
+    out = tmp_path / "eval"
+    assert (
+        eval_main(
+            [
+                "--policy",
+                str(run),
+                "--dataset",
+                str(tamp_dataset),
+                "--episodes",
+                "1",
+                "--seeds",
+                "2",
+                "--expert",
+                "--videos",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    report = json.loads((out / "eval.json").read_text())
+    policy, expert = report["summaries"]
+    assert policy["seeds"] == [0, 1] and len(policy["success_per_seed"]) == 2
+    assert policy["latency_median_ms"] > 0
+    assert expert["name"] == "TAMP expert" and expert["success_mean"] == 1.0
+    assert len(report["episode_results"]) == 2
+    assert report["videos"] and all(path.endswith(".mp4") for path in report["videos"])

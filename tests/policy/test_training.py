@@ -1,0 +1,115 @@
+"""Training with LeRobot: overfitting a tiny dataset, and ``lerobot-train`` for every type."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+import torch
+from lerobot.datasets.factory import resolve_delta_timestamps
+from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
+from lerobot.policies.factory import make_policy, make_pre_post_processors
+
+from optimus_policy import POLICY_TYPES
+from optimus_policy.transformer_gmm.configuration_transformer_gmm import OptimusTransformerGMMConfig
+
+from .synthetic import write_dataset
+
+
+@pytest.fixture(scope="module")
+def state_dataset(tmp_path_factory):
+    return write_dataset(tmp_path_factory.mktemp("state") / "data", episodes=3, length=24)
+
+
+@pytest.fixture(scope="module")
+def camera_dataset(tmp_path_factory):
+    return write_dataset(tmp_path_factory.mktemp("cams") / "data", episodes=2, length=12, cameras=2)
+
+
+def test_a_tiny_dataset_is_overfit(state_dataset):
+    """LeRobot's factories, data and processors; the policy learns the actions exactly."""
+    torch.manual_seed(0)
+    meta = LeRobotDatasetMetadata("test/synthetic", root=state_dataset)
+    # The lowdim architecture, narrowed so that 400 full-batch steps take seconds.
+    config = OptimusTransformerGMMConfig(
+        preset="lowdim", device="cpu", dropout=0.0, num_layers=2, num_heads=4, embed_dim=64
+    )
+    policy = make_policy(config, ds_meta=meta)
+    preprocessor, _ = make_pre_post_processors(config, dataset_stats=meta.stats)
+    dataset = LeRobotDataset(
+        "test/synthetic",
+        root=state_dataset,
+        delta_timestamps=resolve_delta_timestamps(config, meta),
+    )
+    loader = torch.utils.data.DataLoader(dataset, batch_size=len(dataset), shuffle=False)
+    batch = preprocessor(next(iter(loader)))
+    optimizer = torch.optim.AdamW(policy.parameters(), lr=3e-4)
+    policy.train()
+    for _ in range(400):
+        loss, _ = policy(batch)
+        optimizer.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)  # as lerobot-train does
+        optimizer.step()
+    policy.eval()
+    with torch.no_grad():
+        params = policy.head(policy.transformer(policy.inputs(batch))[:, -1])
+        best = params.means.gather(
+            1, params.logits.argmax(-1)[:, None, None].expand(-1, 1, params.means.shape[-1])
+        )[:, 0]
+    error = (best - batch["action"][:, -1]).abs().mean()
+    assert error < 0.03, f"mean action error {error:.3f} after overfitting"
+    assert loss.item() < -15  # sharp, confident mixture on the training actions
+
+
+@pytest.mark.parametrize("kind", POLICY_TYPES)
+def test_lerobot_train_runs_every_policy_type(kind, camera_dataset, tmp_path):
+    """Exactly the documented command, in a subprocess, with plugin discovery."""
+    out = tmp_path / "train"
+    command = [
+        sys.executable,
+        "-m",
+        "lerobot.scripts.lerobot_train",
+        "--policy.discover_packages_path=optimus_policy",
+        f"--policy.type={kind}",
+        "--policy.preset=30M",
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        "--dataset.repo_id=test/synthetic",
+        f"--dataset.root={camera_dataset}",
+        f"--output_dir={out}",
+        "--steps=2",
+        "--batch_size=2",
+        "--num_workers=0",
+        "--save_freq=2",
+        "--wandb.enable=false",
+    ]
+    if kind == "optimus_bet":
+        command.append("--policy.num_bins=4")  # a 24-frame dataset has too few actions for 24
+    env = os.environ | {"HF_HUB_OFFLINE": "1"}
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    checkpoint = out / "checkpoints" / "last" / "pretrained_model"
+    assert (checkpoint / "model.safetensors").is_file()
+    config = json.loads((checkpoint / "config.json").read_text())
+    assert config["type"] == kind
+    train_config = json.loads((checkpoint / "train_config.json").read_text())
+    assert train_config["scheduler"]["type"] == "optimus_linear_decay"
+    assert train_config["optimizer"]["betas"] == [0.9, 0.99]
+    assert not list(checkpoint.glob("*.pkl")) and not list(checkpoint.glob("*.pt"))
+
+
+def test_an_interrupted_run_resumes_from_its_last_checkpoint(state_dataset, tmp_path):
+    """``optimus-train --resume`` continues LeRobot's checkpoint (optimizer and step)."""
+    from optimus_policy.train import checkpoint_step, last_checkpoint
+    from optimus_policy.train import main as train_main
+
+    out = tmp_path / "run"
+    common = ["--dataset", str(state_dataset), "--repo-id", "test/synthetic", "--out", str(out)]
+    first = [*common, "--preset", "lowdim", "--steps", "2", "--num-workers", "0", "--device", "cpu"]
+    assert train_main(first) == 0
+    assert checkpoint_step(last_checkpoint(out)) == 2
+    assert train_main([*common, "--resume", "--", "--steps=4", "--save_freq=4"]) == 0
+    assert checkpoint_step(last_checkpoint(out)) == 4
+    assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["000002", "000004", "last"]
