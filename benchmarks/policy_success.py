@@ -1,6 +1,6 @@
 """The policy leaderboard on Stack: the Transformer-GMM and its baselines vs the TAMP expert.
 
-    uv run python benchmarks/policy_success.py [--steps 20000] [--preset lowdim]
+    uv run python benchmarks/policy_success.py [--steps 20000] [--baseline-steps N]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
    generated once under ``benchmarks/data/``.
@@ -109,6 +109,9 @@ def main() -> int:
     parser.add_argument("--demos", type=int, default=1000)
     parser.add_argument("--preset", default="lowdim")
     parser.add_argument("--steps", type=int, default=20_000)
+    parser.add_argument(
+        "--baseline-steps", type=int, default=None, help="for the baselines (default: --steps)"
+    )
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--policies", nargs="+", default=list(POLICIES))
@@ -118,8 +121,10 @@ def main() -> int:
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     root = dataset(args.demos, args.preset)
     summaries = []
+    baseline_steps = args.baseline_steps or args.steps
+    steps = {k: args.steps if k == POLICIES[0] else baseline_steps for k in args.policies}
     for kind in args.policies:
-        run = train(kind, root, args.preset, args.steps, args.device)
+        run = train(kind, root, args.preset, steps[kind], args.device)
         summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device)
     summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
     from optimus_policy.evaluation.report import Summary, markdown
@@ -131,7 +136,7 @@ def main() -> int:
         "dataset": str(root),
         "demos": args.demos,
         "preset": args.preset,
-        "steps": args.steps,
+        "steps": steps,
         "episodes": args.episodes,
         "seeds": args.seeds,
         "summaries": summaries,
@@ -140,7 +145,8 @@ def main() -> int:
     (args.out / "policy_success.json").write_text(json.dumps(report, indent=2))
     header = (
         f"# Policies on Optimus/Stack-v0 ({args.demos} TAMP demos, preset {args.preset}, "
-        f"{args.steps} steps, {args.episodes} held-out problems x {args.seeds} seeds)\n\n"
+        f"{args.episodes} held-out problems x {args.seeds} seeds)\n\n"
+        f"Training steps (batch 16): {', '.join(f'{k} {v}' for k, v in steps.items())}\n\n"
     )
     (args.out / "policy_success.md").write_text(header + table + "\n")
     plot(summaries, args.out / "policy_success.png")

@@ -141,9 +141,9 @@ def run(args: argparse.Namespace, extra: list[str]) -> int:
     print("Running:", " ".join(printable), flush=True)
     env = os.environ | {"HF_HUB_OFFLINE": os.environ.get("HF_HUB_OFFLINE", "1")}
     if not args.resume and args.preset == "lowdim" and (args.device or default_device()) == "cpu":
-        # The lowdim model's matmuls are too small to split: on two cores one intra-op
-        # thread trains at 14 steps/s where the default two manage 9 (thread contention
-        # with the data-loading worker).
+        # The lowdim model's matmuls are too small to split: on two cores, one intra-op
+        # thread and one loader worker trained at 14 steps/s, torch's default two threads
+        # and two workers at 9 (the threads fight the workers for the cores).
         env.setdefault("OMP_NUM_THREADS", "1")
     return subprocess.run(command, env=env, check=False).returncode
 
