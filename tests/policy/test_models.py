@@ -102,10 +102,13 @@ def test_cached_rollout_matches_the_naive_one():
     torch.testing.assert_close(actions[True], actions[False], atol=2e-5, rtol=0)
 
 
-@pytest.mark.parametrize("kind", list(POLICIES))
-def test_save_and_load_give_identical_actions(kind, tmp_path):
+@pytest.mark.parametrize(
+    "kind, preset", [(kind, "lowdim") for kind in POLICIES] + [("optimus_transformer_gmm", "30M")]
+)
+def test_save_and_load_give_identical_actions(kind, preset, tmp_path):
+    """Also from eval mode, where the camera trunks run channels_last."""
     torch.manual_seed(0)
-    policy = make_policy(kind, preset="lowdim").eval()
+    policy = make_policy(kind, preset=preset).eval()
     if kind == "optimus_bet":
         policy.bin_centres.copy_(torch.rand_like(policy.bin_centres) * 2 - 1)
     policy.save_pretrained(tmp_path)

@@ -42,19 +42,40 @@ class VisualEncoder(nn.Module):
     def __init__(self, image_size: tuple[int, int], num_keypoints: int = 32, feature_dim: int = 64):
         super().__init__()
         resnet = torchvision.models.resnet18(weights=None)
-        # Plain contiguous weights: channels_last ones make AdamW's moments non-contiguous,
-        # which LeRobot's safetensors checkpoints refuse, and measured no faster here.
         self.trunk = nn.Sequential(*list(resnet.children())[:-2])
+        self.register_state_dict_post_hook(_contiguous_state)
         with torch.no_grad():
             channels, height, width = self.trunk(torch.zeros(1, 3, *image_size)).shape[1:]
         self.pool = SpatialSoftmax(channels, height, width, num_keypoints)
         self.project = nn.Linear(2 * num_keypoints, feature_dim)
         self.feature_dim = feature_dim
 
+    def train(self, mode: bool = True) -> VisualEncoder:
+        """Switch modes; the trunk's weights are channels_last for inference only.
+
+        channels_last runs the two-camera rollout encoders about 25% faster on this CPU
+        (13.5 against 17.9 ms), but the AdamW moments of channels_last weights are
+        non-contiguous, which LeRobot's safetensors checkpoints refuse: training keeps
+        the standard layout. The parameters stay the same objects either way.
+        """
+        super().train(mode)
+        self.trunk.to(memory_format=self._memory_format())
+        return self
+
+    def _memory_format(self) -> torch.memory_format:
+        return torch.contiguous_format if self.training else torch.channels_last
+
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         """``(N, 3, H, W)`` in [0, 1] -> ``(N, feature_dim)``."""
-        features = self.trunk(images.contiguous())
+        features = self.trunk(images.contiguous(memory_format=self._memory_format()))
         return self.project(self.pool(features))
+
+
+def _contiguous_state(module, state_dict, prefix, local_metadata) -> None:
+    """Saved weights are contiguous whatever the mode (safetensors requires it)."""
+    for key, value in state_dict.items():
+        if key.startswith(prefix) and isinstance(value, torch.Tensor):
+            state_dict[key] = value.contiguous()
 
 
 def crop_images(
