@@ -31,6 +31,10 @@ class MotionConfig:
     attempts: int = 3  # fresh RRTConnect runs when a path fails the dense re-check
     dense_resolution: float = DENSE_RESOLUTION  # rad, for the final re-check
     simplify: bool = True
+    # OMPL's simplifier stops after this many extra collision checks. A budget in checks,
+    # not seconds (our old 0.05 s), keeps the path a function of the seed on a loaded
+    # machine; on the blocked-motion test case it converged within about 7,300.
+    simplify_checks: int = 10_000
 
 
 @dataclass(frozen=True)
@@ -132,7 +136,10 @@ def _rrt_connect(
     if not setup.haveExactSolutionPath():
         return None, "RRTConnect found no exact path within its cap"
     if config.simplify:
-        setup.simplifySolution(0.05)
+        budget = checker.checks + config.simplify_checks
+        setup.simplifySolution(
+            ob.PlannerTerminationCondition(lambda: checker.checks > budget or should_stop())
+        )
     solution = setup.getSolutionPath()
     path = [
         np.array([solution.getState(k)[i] for i in range(dof)])
