@@ -3,9 +3,9 @@
 Rename -> batch -> device -> normalise, and un-normalise -> CPU, with one change: the
 normaliser divides by ``std + normalization_std_floor`` instead of ``std + 1e-8``. TAMP
 data has inputs that barely vary (a resting cube's height and tilt, the gripper's roll);
-with LeRobot's 1e-8 a micrometre wobble at rollout time becomes a huge, never-seen input,
-and without normalisation the few centimetres that matter are drowned by the metre-scale
-offsets once tokens are layer-normalised. The floor is saved with the checkpoint.
+with LeRobot's 1e-8 a micrometre wobble at rollout time becomes a huge, never-seen input.
+Raw inputs avoid that but leave the centimetre offsets that matter small next to the
+metre-scale positions. The floor is saved with the checkpoint.
 """
 
 from __future__ import annotations
