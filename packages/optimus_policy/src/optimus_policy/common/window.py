@@ -22,9 +22,6 @@ class FrameWindow:
     def clear(self) -> None:
         self._items.clear()
 
-    def __len__(self) -> int:
-        return len(self._items)
-
     def push(self, item) -> None:
         if not self._items:
             self._items.extend([item] * self.length)
