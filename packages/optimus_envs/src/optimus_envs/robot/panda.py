@@ -37,6 +37,11 @@ ROBOT_BODY_PREFIX = "panda_"
 # Finger joint travel (metres per finger) as in the URDF.
 FINGER_OPEN = 0.04
 FINGER_CLOSED = 0.0
+# The closed gripper's setpoint lies 2 cm beyond the fingers' closed stop, so the tendon
+# servo always saturates at its force limit: a constant ~70 N squeeze on anything, as the
+# real Franka hand's force-controlled grasp. With the setpoint at the stop, a thin wall (a
+# mug's rim, 5 mm) would leave only a few mm of servo error and about 20 N.
+GRIPPER_SQUEEZE_SETPOINT = -0.02
 
 # Top-down over the middle of the table: TCP about 0.45 m in front of the base and 0.3 m
 # above the table, fingers along the world y axis.
@@ -70,6 +75,11 @@ class PandaGains:
     # Tendon force limit: split over two fingers this squeezes with about 70 N.
     gripper_force_limit: float = 140.0
     finger_solref: tuple[float, float] = (-1e6, -5000.0)
+    # The closed stop and the fingers' mimic coupling must resist the full 140 N the
+    # saturated squeeze applies to them: MuJoCo's default (0.02, 1) let the fingers sink
+    # 12 mm past the stop and shear apart on a thin wall. 0.004 s is 2 timesteps, the
+    # stiffest time constant MuJoCo allows here.
+    finger_constraint_solref: tuple[float, float] = (0.004, 1.0)
     finger_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
 
 
@@ -122,6 +132,9 @@ def _configure_bodies_and_joints(spec: mujoco.MjSpec, gains: PandaGains) -> None
     for name in FINGER_JOINT_NAMES:
         # The URDF's 100 N effort limit would be fine, but the tendon sets the squeeze.
         spec.joint(name).actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        spec.joint(name).solref_limit = list(gains.finger_constraint_solref)
+    for equality in spec.equalities:  # the URDF's finger mimic joint
+        equality.solref = list(gains.finger_constraint_solref)
     finger_geom_count = 0
     for geom in spec.geoms:
         if geom.contype == 0 and geom.conaffinity == 0:
@@ -162,7 +175,7 @@ def _add_actuators(spec: mujoco.MjSpec, gains: PandaGains) -> None:
     gripper = spec.add_actuator(name=GRIPPER_ACTUATOR_NAME, target=GRIPPER_TENDON_NAME)
     gripper.trntype = mujoco.mjtTrn.mjTRN_TENDON
     gripper.set_to_position(kp=gains.gripper_kp, kv=gains.gripper_kv)
-    gripper.ctrlrange = [FINGER_CLOSED, FINGER_OPEN]
+    gripper.ctrlrange = [GRIPPER_SQUEEZE_SETPOINT, FINGER_OPEN]
     gripper.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     gripper.forcerange = [-gains.gripper_force_limit, gains.gripper_force_limit]
     gripper.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE

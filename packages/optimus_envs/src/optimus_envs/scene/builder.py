@@ -5,10 +5,15 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from optimus_envs.scene.elements import BoxObjectSpec, CameraSpec, FixedBoxSpec
+from optimus_envs.objects.asset import ObjectAsset
+from optimus_envs.objects.decomposition import ConvexDecomposition
+from optimus_envs.scene.elements import BoxObjectSpec, CameraSpec, FixedBoxSpec, MeshObjectSpec
 
 # Geom group shared by the objects and fixed scene boxes: both collide and are rendered.
 SCENE_GROUP = 0
+# Convex collision parts of mesh objects: they collide but are hidden (MuJoCo's default
+# visualisation shows groups 0-2), the visual mesh shows instead.
+HIDDEN_COLLISION_GROUP = 3
 
 
 def _look_at_quat(pos: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
@@ -82,6 +87,58 @@ def add_box_object(spec: mujoco.MjSpec, obj: BoxObjectSpec) -> None:
     )
 
 
+def add_mesh_object(
+    spec: mujoco.MjSpec,
+    name: str,
+    asset: ObjectAsset,
+    decomposition: ConvexDecomposition,
+    rgba: tuple[float, float, float, float],
+) -> mujoco.MjsBody:
+    """A free-floating mesh object: its visual mesh, and one convex geom per CoACD part.
+
+    The parts share the object's mass in proportion to their volume, so the body's mass
+    is the solid's even where CoACD's hulls overlap slightly.
+    """
+    body = spec.worldbody.add_body(name=name)
+    body.add_freejoint(name=f"{name}_joint")
+    spec.add_mesh(
+        name=f"{name}_visual",
+        uservert=np.asarray(asset.mesh.vertices, np.float32).ravel().tolist(),
+        userface=np.asarray(asset.mesh.faces, np.int32).ravel().tolist(),
+    )
+    body.add_geom(
+        name=f"{name}_visual",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname=f"{name}_visual",
+        rgba=list(rgba),
+        contype=0,
+        conaffinity=0,
+        density=0.0,
+        group=SCENE_GROUP,
+    )
+    volumes = np.array([hull.volume for hull in decomposition.hulls()])
+    for index, (part, volume) in enumerate(zip(decomposition.parts, volumes, strict=True)):
+        spec.add_mesh(name=f"{name}_part{index}", uservert=part.ravel().tolist())
+        body.add_geom(
+            name=f"{name}_part{index}",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=f"{name}_part{index}",
+            rgba=list(rgba),
+            mass=asset.mass * float(volume / volumes.sum()),
+            friction=[asset.material.friction, 0.005, 0.0001],
+            condim=4,
+            group=HIDDEN_COLLISION_GROUP,
+        )
+    return body
+
+
+def add_object(spec: mujoco.MjSpec, obj: BoxObjectSpec | MeshObjectSpec) -> None:
+    if isinstance(obj, MeshObjectSpec):
+        add_mesh_object(spec, obj.name, obj.asset, obj.decomposition, obj.colour)
+    else:
+        add_box_object(spec, obj)
+
+
 def add_environment(spec: mujoco.MjSpec, offscreen_size: tuple[int, int]) -> None:
     """Floor, lights and render-buffer settings common to every task."""
     spec.add_texture(
@@ -99,6 +156,11 @@ def add_environment(spec: mujoco.MjSpec, offscreen_size: tuple[int, int]) -> Non
         size=[3.0, 3.0, 0.1],
         rgba=[0.5, 0.52, 0.55, 1.0],
         group=SCENE_GROUP,
+        # Objects knocked off the table hit the floor at 4 m/s; MuJoCo's default soft
+        # contact (0.02 s) let a cereal box sink 3 cm into it. Priority makes the floor's
+        # stiff setting win over the object's.
+        solref=[0.004, 1.0],
+        priority=2,
     )
     spec.worldbody.add_light(
         name="sun",

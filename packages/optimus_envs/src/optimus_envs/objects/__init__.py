@@ -1,0 +1,1 @@
+"""The household object library: procedural meshes, convex decompositions and grasp sets."""
