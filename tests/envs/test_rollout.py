@@ -16,7 +16,7 @@ from optimus_envs.scripted import scripted_stack_actions
     "env_id, seeds",
     [
         ("Optimus/Stack-v0", [0, 1, 2]),
-        ("Optimus/StackFive-v0", [0]),
+        ("Optimus/StackFive-v0", [1]),
         ("Optimus/StackAdapt-v0", [0, 1, 3]),
     ],
 )

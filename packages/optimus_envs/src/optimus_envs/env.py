@@ -18,19 +18,22 @@ from optimus_envs.control.joint_servo import JointTargetInterpolator
 from optimus_envs.rendering import CameraRenderer
 from optimus_envs.robot import panda
 from optimus_envs.scene.builder import (
-    add_box_object,
     add_camera,
     add_environment,
     add_fixed_box,
+    add_object,
     add_table_legs,
 )
+from optimus_envs.scene.elements import BoxObjectSpec, MeshObjectSpec, ObjectSpec
 from optimus_envs.scene.index import SceneIndex
 from optimus_envs.scene.layout import CAMERAS, PEDESTAL, ROBOT_BASE_POS, TABLE
 from optimus_envs.tasks.base import Task
 from optimus_envs.tasks.predicates import goal_reached, held_objects
 from optimus_envs.world_state import (
     BoxGeometry,
+    MeshGeometry,
     MovableObject,
+    ObjectGeometry,
     Pose,
     RobotState,
     Surface,
@@ -65,6 +68,23 @@ def _image_shape(image_size: int | tuple[int, int]) -> tuple[int, int]:
     if len(shape) != 2 or min(shape) < 8:
         raise ValueError(f"image_size must be an int or (height, width) >= 8, got {image_size!r}.")
     return shape  # type: ignore[return-value]
+
+
+def _oracle_geometry(spec: ObjectSpec) -> ObjectGeometry:
+    if isinstance(spec, BoxObjectSpec):
+        return BoxGeometry(spec.half_extents)
+    assert isinstance(spec, MeshObjectSpec)
+    library_object = spec.library_object
+    validated = library_object.validated_grasps
+    return MeshGeometry(
+        library_name=library_object.name,
+        category=library_object.asset.category,
+        vertices=library_object.asset.mesh.vertices,
+        faces=library_object.asset.mesh.faces,
+        convex_parts=library_object.decomposition.parts,
+        grasps=validated.transforms,
+        grasp_widths=validated.widths if validated.widths is not None else np.zeros(len(validated)),
+    )
 
 
 class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
@@ -115,13 +135,11 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         self.render_size = _image_shape(render_size)
         self.render_camera = render_camera
 
-        self.model = self._build_model()
-        self.data = mujoco.MjData(self.model)
-        self.index = SceneIndex.from_model(
-            self.model,
-            tuple(o.name for o in task.objects),
-            tuple(s.name for s in task.surfaces),
-        )
+        self._models: dict[int, mujoco.MjModel] = {}
+        self._camera_renderer: CameraRenderer | None = None
+        self._video_renderer: CameraRenderer | None = None
+        self._variant = -1
+        self._load_variant(0)
         self._goal = task.goal()
         self._arm_lower = self.model.jnt_range[self._arm_joint_ids, 0].copy()
         self._arm_upper = self.model.jnt_range[self._arm_joint_ids, 1].copy()
@@ -145,10 +163,6 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
 
         self.action_space = spaces.Box(-1.0, 1.0, (self._controller.action_dim,), np.float32)
         self.observation_space = self._make_observation_space()
-        self._camera_renderer = (
-            CameraRenderer(self.model, *self.image_size) if self._has_pixels else None
-        )
-        self._video_renderer: CameraRenderer | None = None
         self._has_reset = False
 
     # --- construction -----------------------------------------------------------------
@@ -164,25 +178,50 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
     def _has_state(self) -> bool:
         return self.obs_type in ("state", "pixels_agent_pos_state")
 
-    def _build_model(self) -> mujoco.MjModel:
+    def _build_model(self, variant: int) -> mujoco.MjModel:
         spec = panda.build_panda_spec(ROBOT_BASE_POS)
         panda.configure_physics(spec, PHYSICS_DT)
         add_environment(spec, self.render_size)
         add_fixed_box(spec, PEDESTAL)
-        for surface in self.task.surfaces:
-            add_fixed_box(spec, surface)
+        for box in (*self.task.surfaces, *self.task.obstacles):
+            add_fixed_box(spec, box)
         add_table_legs(spec, TABLE)
         for camera in CAMERAS.values():
             add_camera(spec, camera)
-        for obj in self.task.objects:
-            add_box_object(spec, obj)
+        for obj in self.task.objects_for(variant):
+            add_object(spec, obj)
         return spec.compile()
 
+    def _load_variant(self, variant: int) -> None:
+        """Switch to the model of ``variant`` (compiled once, then reused)."""
+        if variant == self._variant:
+            return
+        if variant not in self._models:
+            self._models[variant] = self._build_model(variant)
+        self.model = self._models[variant]
+        self.data = mujoco.MjData(self.model)
+        self.index = SceneIndex.from_model(
+            self.model,
+            tuple(o.name for o in self.task.objects_for(variant)),
+            tuple(s.name for s in self.task.surfaces),
+        )
+        # Renderers hold the model they were made for.
+        for renderer in (self._camera_renderer, self._video_renderer):
+            if renderer is not None:
+                renderer.close()
+        self._video_renderer = None
+        self._camera_renderer = (
+            CameraRenderer(self.model, *self.image_size) if self._has_pixels else None
+        )
+        self._variant = variant
+
     def _make_observation_space(self) -> spaces.Dict:
-        # Finite, physical bounds: the TCP stays within the arm's reach of its base, finger
-        # travel is 0-4 cm (a little slack for soft limits) and objects stay in the room.
+        # Finite, physical bounds: the TCP stays within the arm's reach of its base (the
+        # link lengths plus the TCP offset sum to 1.33 m: straight up the TCP reaches 2.1 m
+        # above the floor), finger travel is 0-4 cm (a little slack for soft limits) and
+        # objects stay in the room.
         base = np.asarray(ROBOT_BASE_POS, np.float32)
-        reach = np.float32(1.2)
+        reach = np.float32(1.4)
         agent_low = np.concatenate([base - reach, -np.ones(4), [-0.01, -0.01]]).astype(np.float32)
         agent_high = np.concatenate([base + reach, np.ones(4), [0.05, 0.05]]).astype(np.float32)
         agent_low[2] = 0.0
@@ -221,12 +260,14 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         return self._observation(), self._info()
 
     def _reset_to_sampled_scene(self) -> None:
+        variant = self.task.sample_variant(self.np_random)
+        self._load_variant(variant)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[self.index.arm_qpos] = panda.HOME_ARM_QPOS
         self.data.qpos[self.index.finger_qpos] = panda.FINGER_OPEN
         self.data.ctrl[self.index.arm_actuators] = panda.HOME_ARM_QPOS
         self.data.ctrl[self.index.gripper_actuator] = panda.FINGER_OPEN
-        placements = self.task.sample_placements(self.np_random)
+        placements = self.task.sample_placements(self.np_random, variant)
         for slot, name in enumerate(self.index.object_names):
             address = self.index.object_qpos[slot]
             self.data.qpos[address : address + 3] = placements[name].position
@@ -336,15 +377,26 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
 
     # --- exact save and restore -------------------------------------------------------
     @property
+    def _has_variants(self) -> bool:
+        return self.task.num_variants > 1
+
+    @property
+    def variant(self) -> int:
+        """Which of the task's object assignments the current episode uses."""
+        return self._variant
+
+    @property
     def sim_state_size(self) -> int:
-        return self._mj_state_size + self._servo.state_size
+        return self._mj_state_size + self._servo.state_size + int(self._has_variants)
 
     def get_sim_state(self) -> np.ndarray:
-        """Flat float64 vector: MuJoCo's full integration state, then the servo's state."""
+        """Flat float64 vector: MuJoCo's full integration state, then the servo's state,
+        then (for tasks with several object variants) the variant index."""
         self._require_reset("get_sim_state()")
         mj_state = np.empty(self._mj_state_size)
         mujoco.mj_getState(self.model, self.data, mj_state, STATE_SPEC)
-        return np.concatenate([mj_state, self._servo.get_state()])
+        variant = [float(self._variant)] if self._has_variants else []
+        return np.concatenate([mj_state, self._servo.get_state(), variant])
 
     def set_sim_state(self, sim_state: np.ndarray) -> None:
         """Restore a vector from :meth:`get_sim_state` exactly (bitwise)."""
@@ -356,9 +408,19 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
             )
         if not np.all(np.isfinite(state)):
             raise ValueError("sim_state contains NaN or inf; it is corrupt.")
+        servo_end = self._mj_state_size + self._servo.state_size
+        if self._has_variants:
+            variant = state[servo_end]
+            if variant != round(variant) or not 0 <= variant < self.task.num_variants:
+                raise ValueError(
+                    f"sim_state names object variant {variant}, but {self.task.name} has "
+                    f"variants 0..{self.task.num_variants - 1}; the state is corrupt or from "
+                    "another env id."
+                )
+            self._load_variant(int(variant))
         mujoco.mj_resetData(self.model, self.data)
         mujoco.mj_setState(self.model, self.data, state[: self._mj_state_size], STATE_SPEC)
-        self._servo.set_state(state[self._mj_state_size :])
+        self._servo.set_state(state[self._mj_state_size : servo_end])
         mujoco.mj_fwdPosition(self.model, self.data)
         self._has_reset = True
 
@@ -404,10 +466,12 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
             MovableObject(
                 name=spec.name,
                 pose=Pose(self.data.xpos[body], self.data.xquat[body]),
-                geometry=BoxGeometry(spec.half_extents),
+                geometry=_oracle_geometry(spec),
                 mass=spec.mass,
             )
-            for spec, body in zip(self.task.objects, self.index.object_bodies, strict=True)
+            for spec, body in zip(
+                self.task.objects_for(self._variant), self.index.object_bodies, strict=True
+            )
         )
         surfaces = tuple(
             Surface(s.name, Pose(s.center, (1.0, 0.0, 0.0, 0.0)), s.half_extents)

@@ -67,6 +67,61 @@ class BoxGeometry:
     def __post_init__(self) -> None:
         object.__setattr__(self, "half_extents", _frozen(self.half_extents, (3,)))
 
+    def vertical_extent(self, rotation: np.ndarray) -> tuple[float, float]:
+        """How far the box reaches below and above its origin when turned by ``rotation``."""
+        half_height = float(np.abs(rotation[2]) @ self.half_extents)
+        return half_height, half_height
+
+
+def _frozen_array(values: object, dtype: type, columns: int | None = None) -> np.ndarray:
+    array = np.array(values, dtype=dtype)
+    if columns is not None and (array.ndim != 2 or array.shape[1] != columns):
+        raise ValueError(f"Expected an (N, {columns}) array, got shape {array.shape}.")
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class MeshGeometry:
+    """A household object of the library, in its object frame (upright, lowest point z=0).
+
+    ``vertices``/``faces`` are the visual mesh, ``convex_parts`` the CoACD hulls the
+    simulation collides (vertex arrays), ``grasps`` the TCP poses (N, 4, 4) in the object
+    frame that held in MuJoCo with the env's gripper and ``grasp_widths`` their finger
+    openings (m). ``library_name`` and ``category`` identify the object in the library.
+    """
+
+    library_name: str
+    category: str
+    vertices: np.ndarray
+    faces: np.ndarray
+    convex_parts: tuple[np.ndarray, ...]
+    grasps: np.ndarray
+    grasp_widths: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "vertices", _frozen_array(self.vertices, np.float64, 3))
+        object.__setattr__(self, "faces", _frozen_array(self.faces, np.int64, 3))
+        parts = tuple(_frozen_array(p, np.float64, 3) for p in self.convex_parts)
+        object.__setattr__(self, "convex_parts", parts)
+        grasps = _frozen_array(self.grasps, np.float64)
+        if grasps.ndim != 3 or grasps.shape[1:] != (4, 4):
+            raise ValueError(f"grasps must be (N, 4, 4) TCP poses, got shape {grasps.shape}.")
+        object.__setattr__(self, "grasps", grasps)
+        object.__setattr__(self, "grasp_widths", _frozen_array(self.grasp_widths, np.float64))
+
+    def vertical_extent(self, rotation: np.ndarray) -> tuple[float, float]:
+        """How far the mesh reaches below and above its origin when turned by ``rotation``."""
+        heights = self.vertices @ np.asarray(rotation)[2]
+        return float(-heights.min()), float(heights.max())
+
+    def footprint_radius(self) -> float:
+        """The largest horizontal distance of a vertex from the origin, upright (m)."""
+        return float(np.hypot(self.vertices[:, 0], self.vertices[:, 1]).max())
+
+
+ObjectGeometry = BoxGeometry | MeshGeometry
+
 
 @dataclass(frozen=True)
 class RobotState:
@@ -102,7 +157,7 @@ class MovableObject:
 
     name: str
     pose: Pose
-    geometry: BoxGeometry
+    geometry: ObjectGeometry
     mass: float
 
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimus_envs.scene.elements import BoxObjectSpec, FixedBoxSpec
+from optimus_envs.scene.elements import FixedBoxSpec, ObjectSpec
 from optimus_envs.world_state import Fact
 
 
@@ -28,6 +28,10 @@ class Task(ABC):
     Success is never coded per task: the env checks the goal facts physically with
     :func:`optimus_envs.tasks.predicates.goal_reached`, so the TAMP expert can solve any task
     from :meth:`goal` alone.
+
+    A task may have several *variants*: the same slots filled with different objects (the
+    multi-object PickPlace-19 and -72 draw one library object per episode). The env builds
+    one MuJoCo model per variant; slots, goal and observation layout never change.
     """
 
     #: Short task name, used in ``WorldState.task`` and dataset metadata.
@@ -37,21 +41,45 @@ class Task(ABC):
 
     @property
     @abstractmethod
-    def objects(self) -> tuple[BoxObjectSpec, ...]:
-        """Movable objects, in the fixed order of ``environment_state``."""
+    def objects(self) -> tuple[ObjectSpec, ...]:
+        """Movable objects of variant 0, in the fixed order of ``environment_state``."""
 
     @property
     @abstractmethod
     def surfaces(self) -> tuple[FixedBoxSpec, ...]:
         """Static support surfaces (the table first)."""
 
+    @property
+    def obstacles(self) -> tuple[FixedBoxSpec, ...]:
+        """Static boxes that are not supports (bin walls); none by default."""
+        return ()
+
+    @property
+    def num_variants(self) -> int:
+        return 1
+
+    def objects_for(self, variant: int) -> tuple[ObjectSpec, ...]:
+        """The movable objects of ``variant`` (same names and order for every variant)."""
+        self._check_variant(variant)
+        return self.objects
+
+    def sample_variant(self, rng: np.random.Generator) -> int:
+        """The variant of a new episode; drawn before :meth:`sample_placements`."""
+        return 0 if self.num_variants == 1 else int(rng.integers(self.num_variants))
+
+    def _check_variant(self, variant: int) -> None:
+        if not 0 <= variant < self.num_variants:
+            raise ValueError(f"{self.name} has variants 0..{self.num_variants - 1}; got {variant}.")
+
     @abstractmethod
     def goal(self) -> tuple[Fact, ...]:
         """The symbolic goal, e.g. ``(("On", "cube_1", "cube_0"),)``."""
 
     @abstractmethod
-    def sample_placements(self, rng: np.random.Generator) -> dict[str, ObjectPlacement]:
-        """Initial object placements for one episode, drawn from ``rng`` only."""
+    def sample_placements(
+        self, rng: np.random.Generator, variant: int = 0
+    ) -> dict[str, ObjectPlacement]:
+        """Initial object placements for one episode of ``variant``, drawn from ``rng`` only."""
 
     @property
     @abstractmethod

@@ -96,6 +96,8 @@ def _object_box(model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, n
 
 def _support_box(model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, name: str):
     if name in index.object_names:
+        if not _is_box_object(model, index, name):
+            raise ValueError(f"{name!r} is a mesh object; only blocks and surfaces support others.")
         return _object_box(model, data, index, name)
     if name not in index.surface_names:
         raise KeyError(f"{name!r} is neither an object nor a surface of this scene.")
@@ -108,6 +110,39 @@ def _support_box(model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, 
     )
 
 
+def _is_box_object(model: mujoco.MjModel, index: SceneIndex, name: str) -> bool:
+    geoms = index.object_geoms[index.object_slot(name)]
+    return len(geoms) == 1 and model.geom_type[geoms[0]] == mujoco.mjtGeom.mjGEOM_BOX
+
+
+def _object_speed(data: mujoco.MjData, index: SceneIndex, name: str) -> float:
+    dof = index.object_dof[index.object_slot(name)]
+    return float(np.linalg.norm(data.qvel[dof : dof + 3]))
+
+
+def _mesh_rests_on(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    index: SceneIndex,
+    upper: str,
+    support: str,
+    tolerance: RestingTolerance,
+) -> bool:
+    """A household object rests on a support in any stable pose: it touches the support,
+    its centre of mass lies over (and above) the support's top face, and it is nearly
+    still."""
+    slot = index.object_slot(upper)
+    base = _support_box(model, data, index, support)
+    if not in_contact(data, index.object_geoms[slot], base.geoms):
+        return False
+    centre = data.xipos[index.object_bodies[slot]].copy()
+    if not base.covers(centre):
+        return False
+    if centre[2] < base.position[2] + base.vertical_half_height():
+        return False
+    return _object_speed(data, index, upper) <= tolerance.speed
+
+
 def rests_on(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -118,10 +153,13 @@ def rests_on(
 ) -> bool:
     """Whether object ``upper`` sits settled on top of ``support`` (an object or a surface).
 
-    It must touch the support, have its centre above the support's top face, lie flat on a
-    face (boxes are symmetric, so any face counts) and be nearly still.
+    A block must touch the support, have its centre above the support's top face, lie flat
+    on a face (boxes are symmetric, so any face counts) and be nearly still. A mesh object
+    (the household library) may rest in any pose; see :func:`_mesh_rests_on`.
     """
     tolerance = tolerance or RestingTolerance()
+    if not _is_box_object(model, index, upper):
+        return _mesh_rests_on(model, data, index, upper, support, tolerance)
     top = _object_box(model, data, index, upper)
     base = _support_box(model, data, index, support)
     if not in_contact(data, top.geoms, base.geoms):
@@ -134,15 +172,14 @@ def rests_on(
     gap = top.position[2] - top.vertical_half_height() - support_top
     if abs(gap) > tolerance.height:
         return False
-    dof = index.object_dof[index.object_slot(upper)]
-    return bool(np.linalg.norm(data.qvel[dof : dof + 3]) <= tolerance.speed)
+    return _object_speed(data, index, upper) <= tolerance.speed
 
 
 def fact_holds(model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, fact: Fact) -> bool:
     """Evaluate one goal fact physically. Supported: ``("On", upper, support)``."""
     if fact[0] == "On" and len(fact) == 3:
         return rests_on(model, data, index, fact[1], fact[2])
-    raise ValueError(f"Unsupported goal fact {fact!r}; the Stack family uses ('On', a, b).")
+    raise ValueError(f"Unsupported goal fact {fact!r}; goals are ('On', object, support).")
 
 
 def goal_reached(

@@ -85,7 +85,9 @@ class StackTask(Task):
     def instruction(self) -> str:
         return f"stack the blocks bottom to top: {_order_phrase(self.num_blocks)}"
 
-    def sample_placements(self, rng: np.random.Generator) -> dict[str, ObjectPlacement]:
+    def sample_placements(
+        self, rng: np.random.Generator, variant: int = 0
+    ) -> dict[str, ObjectPlacement]:
         cx, cy, _ = WORKSPACE_CENTER
         half = STACK_AREA_SIZE / 2
         region = (cx - half, cx + half, cy - half, cy + half)
@@ -156,7 +158,9 @@ class StackAdaptTask(Task):
         inset = max(radius, _PLATFORM_MARGIN)
         return (cx - hx + inset, cx + hx - inset, cy - hy + inset, cy + hy - inset)
 
-    def sample_placements(self, rng: np.random.Generator) -> dict[str, ObjectPlacement]:
+    def sample_placements(
+        self, rng: np.random.Generator, variant: int = 0
+    ) -> dict[str, ObjectPlacement]:
         base_on_target = bool(rng.random() < 0.5)
         platforms = [TARGET_PLATFORM if base_on_target else OTHER_PLATFORM]
         for _ in self._blocks[1:]:
