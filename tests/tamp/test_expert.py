@@ -4,6 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from optimus_envs.control.gripper import closing_steps
 from optimus_tamp.execution.expert import ExpertFailure, TampExpert
 from optimus_tamp.planner.results import SegmentKind
 
@@ -47,7 +48,11 @@ def test_grasp_and_release_stall_for_the_configured_steps(stall):
     env = TampExpert(gym.make("Optimus/Stack-v0", obs_type="state"), stall_steps=stall)
     env.reset(seed=0)
     kinds = [step.kind for step in env._steps]
-    assert kinds.count(SegmentKind.GRASP) == stall
+    # A grasp also waits until the fingers can have closed on the block (5 steps for 4 cm).
+    (grasp,) = [s for s in env.plan.segments if s.kind == SegmentKind.GRASP]
+    closing = closing_steps(grasp.grasp_width, env.unwrapped.model.opt.timestep * 25)
+    assert closing == 5
+    assert kinds.count(SegmentKind.GRASP) == max(stall, closing)
     assert kinds.count(SegmentKind.RELEASE) == stall
 
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from optimus_envs.world_state import BoxGeometry
 from optimus_tamp.geometry.collision import CollisionChecker
 from optimus_tamp.geometry.grasps import box_grasps, rank_grasps
 from optimus_tamp.geometry.kinematics import IKConfig
@@ -76,7 +77,7 @@ def test_placements_on_a_block_are_centred_and_aligned():
     block_pose[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
     support = SupportGeometry("cube_0", block_pose, np.full(3, 0.025), True)
     rng = np.random.default_rng(0)
-    poses = list(placement_poses(np.eye(3), np.full(3, 0.02), support, rng, count=4))
+    poses = list(placement_poses(np.eye(3), BoxGeometry(np.full(3, 0.02)), support, rng, count=4))
     assert len(poses) == 4
     for pose in poses:
         np.testing.assert_allclose(pose[:2, 3], [0.5, 0.1])
@@ -88,7 +89,7 @@ def test_placements_on_a_block_are_centred_and_aligned():
 def test_placements_on_a_surface_stay_on_it():
     table = SupportGeometry("table", np.eye(4), np.array([0.2, 0.1, 0.02]), False)
     rng = np.random.default_rng(1)
-    for pose in placement_poses(np.eye(3), np.full(3, 0.02), table, rng, count=30):
+    for pose in placement_poses(np.eye(3), BoxGeometry(np.full(3, 0.02)), table, rng, count=30):
         assert abs(pose[0, 3]) <= 0.2 - 0.02 and abs(pose[1, 3]) <= 0.1 - 0.02
         assert pose[2, 3] == pytest.approx(0.02 + 0.02 + 0.003)
 

@@ -14,7 +14,10 @@ from the controller's reference pose (so the reference follows the plan exactly)
 and releases stall for ``stall_steps`` steps (the paper's ablation: 5).
 
 The expert replans, at most ``max_replans`` times, when the TCP strays from the plan, when
-a grasp does not hold, or when the plan ends without success.
+a grasp does not hold, when the object has shifted in the hand by the end of the lift
+(more than ``grasp_slip_tolerance`` or ``grasp_turn_tolerance_deg``: placing it as
+planned would then put it somewhere else), or when the plan ends without success.
+Replanning starts from the measured state, including where the object sits in the hand.
 """
 
 from __future__ import annotations
@@ -66,6 +69,8 @@ class TampExpert(gym.Wrapper):
         stall_steps: int = 5,
         max_replans: int = 3,
         tracking_tolerance: float = 0.03,
+        grasp_slip_tolerance: float = 0.01,
+        grasp_turn_tolerance_deg: float = 5.0,
     ) -> None:
         super().__init__(env)
         base = env.unwrapped
@@ -76,10 +81,13 @@ class TampExpert(gym.Wrapper):
                 )
         self.solver_config = solver_config
         self.solver: TampSolver | None = None
+        self._solver_model: object | None = None
         self.budget_s = budget_s
         self.stall_steps = stall_steps
         self.max_replans = max_replans
         self.tracking_tolerance = tracking_tolerance
+        self.grasp_slip_tolerance = grasp_slip_tolerance
+        self.grasp_turn_tolerance_deg = grasp_turn_tolerance_deg
         self.plan: TampPlan | None = None
         self.expert = ExpertInfo()
         self._steps: list[ScheduledStep] = []
@@ -94,9 +102,12 @@ class TampExpert(gym.Wrapper):
         base = self.env.unwrapped
         world = base.oracle()
         robot = world.robot
-        if self.solver is None:
-            # The solver poses its private copy of the scene itself before every query.
+        if self.solver is None or self._solver_model is not base.model:
+            # The solver poses its private copy of the scene itself before every query. A
+            # task with object variants switches models between episodes (PickPlace-72),
+            # and the copy must be of the episode's model.
             self.solver = TampSolver(base.collision_world(), self.solver_config)
+            self._solver_model = base.model
         if self._kinematics is None:
             self._kinematics = PandaKinematics.from_robot_state(robot)
         self._initial_q = robot.q.copy()
@@ -165,6 +176,10 @@ class TampExpert(gym.Wrapper):
             if base.oracle().held_object != wanted:
                 self._request_replan(f"grasp of {wanted} did not hold")
                 return
+        slipped = self._grasp_slip(done)
+        if slipped is not None:
+            self._request_replan(slipped)
+            return
         assert self._kinematics is not None
         planned = self._kinematics.fk(last.q)[:3, 3]
         measured = base.oracle().robot.eef_pose.position
@@ -175,6 +190,31 @@ class TampExpert(gym.Wrapper):
             return
         if done >= len(self._steps) and not base.is_success():
             self._request_replan("plan finished without success")
+
+    def _grasp_slip(self, done: int) -> str | None:
+        """After the lift that follows a grasp: how far the object moved in the hand, if
+        beyond the tolerances."""
+        last = self._steps[done - 1]
+        lifted = last.kind == SegmentKind.RETREAT and (
+            done == len(self._steps) or self._steps[done].segment != last.segment
+        )
+        if not lifted or self.plan is None or last.segment == 0:
+            return None
+        grasp = self.plan.segments[last.segment - 1]
+        if grasp.kind != SegmentKind.GRASP or grasp.grasp_pose is None:
+            return None
+        world = self.env.unwrapped.oracle()
+        if world.held_object != grasp.held_object:
+            return None
+        measured = np.linalg.solve(
+            world.object(grasp.held_object).pose.matrix(), world.robot.eef_pose.matrix()
+        )
+        shift = float(np.linalg.norm(measured[:3, 3] - grasp.grasp_pose[:3, 3]))
+        cosine = (np.trace(grasp.grasp_pose[:3, :3].T @ measured[:3, :3]) - 1.0) / 2.0
+        turn = float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))))
+        if shift <= self.grasp_slip_tolerance and turn <= self.grasp_turn_tolerance_deg:
+            return None
+        return f"{grasp.held_object} shifted in the hand by {shift * 1000:.0f} mm, {turn:.0f} deg"
 
     def _request_replan(self, reason: str) -> None:
         self.expert.replan_reasons.append(reason)

@@ -1,4 +1,4 @@
-"""Parallel-jaw grasps for boxes: top-down and side grasps with the box's symmetries.
+"""Parallel-jaw grasps: for boxes from their symmetries, for meshes from their grasp sets.
 
 A grasp is the TCP pose in the object frame. For each of the box's six faces the TCP
 approaches along the inward normal (TCP +z), with the fingers closing along either of the
@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from optimus_envs.world_state import BoxGeometry, MeshGeometry, ObjectGeometry
 from optimus_tamp.geometry.transforms import rotation_angle
 
 MAX_OPENING = 0.08  # m between the Panda's fingers
@@ -57,6 +58,25 @@ def box_grasps(half_extents: np.ndarray, depth_offset: float = 0.0) -> list[Gras
                     name = f"face{face}_fingers{fingers}"
                     grasps.append(Grasp(name, transform, width))
     return grasps
+
+
+def mesh_grasps(geometry: MeshGeometry) -> list[Grasp]:
+    """The object's validated grasp set (held in MuJoCo with the env's gripper)."""
+    return [
+        Grasp(f"{geometry.library_name}_grasp{i}", transform.copy(), float(width))
+        for i, (transform, width) in enumerate(
+            zip(geometry.grasps, geometry.grasp_widths, strict=True)
+        )
+    ]
+
+
+def object_grasps(geometry: ObjectGeometry) -> list[Grasp]:
+    """The grasp stream's candidates for one object, whatever its geometry."""
+    if isinstance(geometry, BoxGeometry):
+        return box_grasps(geometry.half_extents)
+    if len(geometry.grasps) == 0:
+        raise ValueError(f"{geometry.library_name} has no validated grasps; rebuild its grasp set.")
+    return mesh_grasps(geometry)
 
 
 def rank_grasps(

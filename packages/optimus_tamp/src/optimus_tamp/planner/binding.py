@@ -24,10 +24,15 @@ from itertools import pairwise
 
 import numpy as np
 
+from optimus_envs.world_state import MeshGeometry
 from optimus_tamp.geometry.collision import GRASP_CONTACT_BODIES, CollisionChecker
-from optimus_tamp.geometry.grasps import Grasp, box_grasps, rank_grasps
+from optimus_tamp.geometry.grasps import Grasp, object_grasps, rank_grasps
 from optimus_tamp.geometry.motion import plan_motion
-from optimus_tamp.geometry.placements import DEFAULT_CLEARANCE, placement_poses
+from optimus_tamp.geometry.placements import (
+    DEFAULT_CLEARANCE,
+    placement_poses,
+    stable_rotations,
+)
 from optimus_tamp.geometry.timing import shortcut
 from optimus_tamp.geometry.transforms import matrix_to_quat
 from optimus_tamp.planner.config import SolverConfig
@@ -137,8 +142,17 @@ class SkeletonBinder:
         self.config = config
         self.rng = rng
         self._grasp_sets = {
-            name: box_grasps(extents) for name, extents in scene.half_extents.items()
+            name: object_grasps(geometry) for name, geometry in scene.geometries.items()
         }
+        self._stable_rotations: dict[str, list[np.ndarray]] = {}
+
+    def _other_stable_rotations(self, obj: str) -> list[np.ndarray] | None:
+        geometry = self.scene.geometries[obj]
+        if not isinstance(geometry, MeshGeometry):
+            return None
+        if obj not in self._stable_rotations:
+            self._stable_rotations[obj] = stable_rotations(geometry)
+        return self._stable_rotations[obj]
 
     def bind(self, plan: tuple[GroundAction, ...], deadline: float) -> BindingResult:
         steps = split_skeleton(plan)
@@ -281,7 +295,7 @@ class SkeletonBinder:
         if hits is None:
             return True
         hits = hits - ignore
-        if hits and all(h in self.scene.half_extents for h in hits):
+        if hits and all(h in self.scene.geometries for h in hits):
             blockers.append(frozenset(hits))
         return False
 
@@ -357,10 +371,11 @@ class SkeletonBinder:
         else:
             poses = placement_poses(
                 state.object_poses[obj][:3, :3],
-                self.scene.half_extents[obj],
+                self.scene.geometries[obj],
                 self.scene.support_geometry(support, state),
                 self.rng,
                 self.config.binding.max_placement_candidates,
+                other_stable_rotations=self._other_stable_rotations(obj),
             )
         ignore = {obj, support}
         for pose in poses:

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from optimus_envs.world_state import WorldState
+from optimus_envs.world_state import BoxGeometry, WorldState
 from optimus_tamp.symbolic.formulas import Atom
 from optimus_tamp.symbolic.grounding import COST_SCALE, Problem
 
@@ -107,17 +107,17 @@ def surface_pose_name(surface: str) -> str:
 
 
 def find_initial_support(world: WorldState, obj: str, tolerance: float = 0.006) -> str | None:
-    """The surface or block ``obj`` rests on: its bottom touches that support's top face
-    and its centre lies over the support's footprint."""
+    """The surface or block ``obj`` rests on: its lowest point touches that support's top
+    face and its origin lies over the support's footprint. Only blocks support others."""
     target = world.object(obj)
     rotation = target.pose.rotation_matrix()
-    bottom = target.pose.position[2] - np.abs(rotation[2]) @ target.geometry.half_extents
+    bottom = target.pose.position[2] - target.geometry.vertical_extent(rotation)[0]
     candidates: list[tuple[float, str]] = []
     for other in world.objects:
-        if other.name == obj:
+        if other.name == obj or not isinstance(other.geometry, BoxGeometry):
             continue
         other_rotation = other.pose.rotation_matrix()
-        top = other.pose.position[2] + np.abs(other_rotation[2]) @ other.geometry.half_extents
+        top = other.pose.position[2] + other.geometry.vertical_extent(other_rotation)[1]
         local = other_rotation.T @ (target.pose.position - other.pose.position)
         vertical = int(np.argmax(np.abs(other_rotation[2])))
         inside = all(

@@ -25,7 +25,9 @@ class PlanSegment:
 
     Motion segments carry a joint trajectory; ``GRASP``/``RELEASE`` carry none (the expert
     stalls with the gripper closing or opening). ``gripper_closed`` is the gripper command
-    during the segment and ``held_object`` what the hand carries.
+    during the segment and ``held_object`` what the hand carries. A ``GRASP`` segment's
+    ``grasp_width`` is the width the fingers close on, which sets how long closing takes,
+    and ``grasp_pose`` the planned TCP pose in the object's frame.
     """
 
     kind: SegmentKind
@@ -33,6 +35,8 @@ class PlanSegment:
     gripper_closed: bool
     held_object: str | None
     action: str  # the symbolic action this segment implements
+    grasp_width: float | None = None
+    grasp_pose: np.ndarray | None = None
 
     @property
     def end_q(self) -> np.ndarray | None:

@@ -8,7 +8,7 @@ import numpy as np
 
 from optimus_envs.collision_world import CollisionWorld
 from optimus_envs.robot.panda import FINGER_OPEN
-from optimus_envs.world_state import WorldState
+from optimus_envs.world_state import BoxGeometry, WorldState
 from optimus_tamp.geometry.grasps import Grasp
 from optimus_tamp.geometry.kinematics import PandaKinematics
 from optimus_tamp.geometry.placements import SupportGeometry
@@ -43,7 +43,7 @@ class PlanningScene:
         self.kinematics = PandaKinematics.from_robot_state(robot)
         self.lower, self.upper = robot.joint_lower.copy(), robot.joint_upper.copy()
         self.velocity_limits = robot.velocity_limits.copy()
-        self.half_extents = {o.name: o.geometry.half_extents.copy() for o in world.objects}
+        self.geometries = {o.name: o.geometry for o in world.objects}
         self.surfaces = {
             s.name: SupportGeometry(s.name, s.pose.matrix(), s.half_extents.copy(), False)
             for s in world.surfaces
@@ -53,7 +53,10 @@ class PlanningScene:
     def support_geometry(self, name: str, state: SceneState) -> SupportGeometry:
         if name in self.surfaces:
             return self.surfaces[name]
-        return SupportGeometry(name, state.object_poses[name], self.half_extents[name], True)
+        geometry = self.geometries[name]
+        if not isinstance(geometry, BoxGeometry):
+            raise ValueError(f"{name} is a mesh object; only blocks and surfaces are supports.")
+        return SupportGeometry(name, state.object_poses[name], geometry.half_extents.copy(), True)
 
     def configure(self, state: SceneState, conf: np.ndarray | None = None) -> CollisionWorld:
         """Pose the collision world as ``state`` (arm at ``conf`` or ``state.conf``)."""

@@ -243,7 +243,15 @@ class TampSolver:
             if step.kind == "pick":
                 segments += [
                     PlanSegment(SegmentKind.APPROACH, approach, False, None, action),
-                    PlanSegment(SegmentKind.GRASP, None, True, step.obj, action),
+                    PlanSegment(
+                        SegmentKind.GRASP,
+                        None,
+                        True,
+                        step.obj,
+                        action,
+                        bound.grasp.width,
+                        bound.grasp.tcp_in_object.copy(),
+                    ),
                     PlanSegment(SegmentKind.RETREAT, retreat, True, step.obj, action),
                 ]
                 state.held = (step.obj, bound.grasp)
