@@ -34,6 +34,13 @@ TARGETS = {  # issue targets: success rate, median plan time (s)
     "StackFour": (0.90, None),
     "StackFive": (0.90, 5.0),
     "StackAdapt": (0.90, None),
+    # The paper's TAMP: 82% (PickPlace-1), 52% (Two), 40% (Three), 34% (Four).
+    "PickPlace-1": (0.90, None),
+    "PickPlace-19": (0.90, None),
+    "PickPlace-72": (0.90, None),
+    "PickPlaceTwo": (0.85, None),
+    "PickPlaceFour": (0.80, None),
+    "PickPlaceBins": (0.80, None),
 }
 
 _EXPERT = None

@@ -14,17 +14,7 @@ from optimus_tamp.geometry.placements import (
     stable_rotations,
 )
 from optimus_tamp.planner.results import SegmentKind
-
-
-def _run(env, seed):
-    _, info = env.reset(seed=seed)
-    kinds = []
-    while True:
-        action = env.expert_action()
-        kinds.append(env._steps[min(env._cursor, len(env._steps)) - 1].kind)
-        _, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
-            return info, kinds
+from tests.tamp.test_expert import _run
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -54,6 +54,7 @@ AGENT_POS_DIM = 9
 POSE_DIM = 7
 ROOM_HALF_SIZE = 10.0  # m; bounds object positions in environment_state
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+MAX_CACHED_MODELS = 16
 
 
 class PhysicsDivergedError(RuntimeError):
@@ -193,10 +194,15 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         return spec.compile()
 
     def _load_variant(self, variant: int) -> None:
-        """Switch to the model of ``variant`` (compiled once, then reused)."""
+        """Switch to the model of ``variant``, compiled on first use (0.08 s) and kept.
+
+        At most ``MAX_CACHED_MODELS`` stay compiled (3.8 MB each), the oldest dropped first.
+        """
         if variant == self._variant:
             return
         if variant not in self._models:
+            if len(self._models) >= MAX_CACHED_MODELS:
+                del self._models[next(iter(self._models))]
             self._models[variant] = self._build_model(variant)
         self.model = self._models[variant]
         self.data = mujoco.MjData(self.model)

@@ -28,20 +28,22 @@ _PICK_PLACE = "optimus_envs.envs.pick_place:PickPlaceEnv"
 _MULTI_PICK_PLACE = "optimus_envs.envs.pick_place:MultiPickPlaceEnv"
 
 # Episode limits: 1.5x the longest TAMP-expert demonstration over 200 episodes of
-# benchmarks/tamp_success.py (119, 268, 522, 689 and 244 steps), rounded up to 10.
+# benchmarks/tamp_success.py (119, 268, 522, 689 and 244 steps), rounded up to 10. The
+# PickPlace family's come from 50 episodes (PickPlace-1/19/72, Two: 112, 127, 129, 385
+# steps) or 30 (Three, Four, Bins: 622, 572, 592), replans included.
 REGISTRATIONS: tuple[EnvRegistration, ...] = (
     EnvRegistration("Stack", "optimus_envs.envs.stack:StackEnv", 180, {"num_blocks": 2}),
     EnvRegistration("StackThree", "optimus_envs.envs.stack:StackEnv", 410, {"num_blocks": 3}),
     EnvRegistration("StackFour", "optimus_envs.envs.stack:StackEnv", 790, {"num_blocks": 4}),
     EnvRegistration("StackFive", "optimus_envs.envs.stack:StackEnv", 1040, {"num_blocks": 5}),
     EnvRegistration("StackAdapt", "optimus_envs.envs.stack:StackAdaptEnv", 370, {"num_blocks": 2}),
-    EnvRegistration("PickPlace-1", _PICK_PLACE, 300, {"object_set": "1"}),
-    EnvRegistration("PickPlace-19", _PICK_PLACE, 300, {"object_set": "19"}),
-    EnvRegistration("PickPlace-72", _PICK_PLACE, 300, {"object_set": "72"}),
-    EnvRegistration("PickPlaceTwo", _MULTI_PICK_PLACE, 500, {"num_objects": 2}),
-    EnvRegistration("PickPlaceThree", _MULTI_PICK_PLACE, 750, {"num_objects": 3}),
-    EnvRegistration("PickPlaceFour", _MULTI_PICK_PLACE, 1000, {"num_objects": 4}),
-    EnvRegistration("PickPlaceBins", "optimus_envs.envs.pick_place:PickPlaceBinsEnv", 1000),
+    EnvRegistration("PickPlace-1", _PICK_PLACE, 170, {"object_set": "1"}),
+    EnvRegistration("PickPlace-19", _PICK_PLACE, 200, {"object_set": "19"}),
+    EnvRegistration("PickPlace-72", _PICK_PLACE, 200, {"object_set": "72"}),
+    EnvRegistration("PickPlaceTwo", _MULTI_PICK_PLACE, 580, {"num_objects": 2}),
+    EnvRegistration("PickPlaceThree", _MULTI_PICK_PLACE, 940, {"num_objects": 3}),
+    EnvRegistration("PickPlaceFour", _MULTI_PICK_PLACE, 860, {"num_objects": 4}),
+    EnvRegistration("PickPlaceBins", "optimus_envs.envs.pick_place:PickPlaceBinsEnv", 890),
 )
 
 ENV_IDS: tuple[str, ...] = tuple(r.env_id for r in REGISTRATIONS)

@@ -23,8 +23,10 @@ _SHARED_SECTIONS = """
     ``environment_state`` is float64 ``(7 * n_objects,)``: per object in the documented
     order, the object frame's position (3; its origin is the centre of the mesh's
     footprint at its lowest point when upright) and quaternion w x y z (4).
-    ``obs_type="pixels_agent_pos_state"``: all three. Default cameras: ``front`` and
-    ``wrist``; ``left_shoulder``, ``right_shoulder`` and ``overview`` are available.
+    ``obs_type="pixels_agent_pos_state"``: all three. Default cameras: ``front_wide`` (the
+    ``front`` view widened to take in every platform and bin, as the paper picks a view
+    per task) and ``wrist``; ``front``, ``left_shoulder``, ``right_shoulder`` and
+    ``overview`` are available.
 
     ## Rewards
     Sparse: 0 on the step that reaches success, -1 otherwise.

@@ -27,8 +27,8 @@ _SHARED_SECTIONS = """
     ``obs_type="state"``: ``{"agent_pos", "environment_state"}`` where
     ``environment_state`` is float64 ``(7 * n_blocks,)``: for ``cube_0, cube_1, ...`` in order,
     position (3) then quaternion w x y z (4). ``obs_type="pixels_agent_pos_state"``: all
-    three keys. Cameras: ``front``, ``wrist``, ``left_shoulder``, ``right_shoulder``,
-    ``overview``.
+    three keys. Cameras: ``front``, ``front_wide``, ``wrist``, ``left_shoulder``,
+    ``right_shoulder``, ``overview``.
 
     ## Rewards
     Sparse: 0 on the step that reaches success, -1 otherwise.

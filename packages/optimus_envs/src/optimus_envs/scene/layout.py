@@ -35,6 +35,9 @@ CAMERAS: dict[str, CameraSpec] = {
     for camera in (
         # The paper's single forward-facing view, angled down over the workspace.
         CameraSpec("front", pos=(1.1, 0.0, 1.3), target=(0.45, 0.0, 0.86), fovy=45.0),
+        # The PickPlace family's view: the same direction, wide enough for both platforms
+        # and all bins (y from -0.5 to 0.5 m), as the paper picks a view per task.
+        CameraSpec("front_wide", pos=(1.25, 0.0, 1.5), target=(0.45, 0.0, 0.8), fovy=58.0),
         CameraSpec("left_shoulder", pos=(0.35, 0.75, 1.45), target=_LOOK_AT, fovy=50.0),
         CameraSpec("right_shoulder", pos=(0.35, -0.75, 1.45), target=_LOOK_AT, fovy=50.0),
         # Behind the fingers, looking along the approach axis (hand +z).

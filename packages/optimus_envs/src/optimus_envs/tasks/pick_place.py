@@ -65,7 +65,7 @@ def uniform_on_platform(
 class PickPlaceTask(Task):
     """Move one library object, drawn from set ``object_set_name``, left to right."""
 
-    default_cameras = ("front", "wrist")
+    default_cameras = ("front_wide", "wrist")
 
     def __init__(self, object_set_name: str = "1") -> None:
         self.object_set_name = object_set_name
@@ -161,7 +161,7 @@ def _half_sizes(spec: MeshObjectSpec) -> tuple[float, float]:
 class _BinsTask(Task):
     """Shared by the bin tasks: fixed library objects, each to its own bin."""
 
-    default_cameras = ("front", "wrist")
+    default_cameras = ("front_wide", "wrist")
 
     def __init__(self, roles: tuple[str, ...], bins: tuple[BinSpec, ...]) -> None:
         self.roles = roles
