@@ -1,1 +1,17 @@
-"""The household object library: procedural meshes, convex decompositions and grasp sets."""
+"""The household object library: procedural meshes, convex decompositions and grasp sets.
+
+One concept per module:
+
+- :mod:`~optimus_envs.objects.asset`: ``ObjectAsset`` (mesh, material) and ``mesh_hash``.
+- :mod:`~optimus_envs.objects.shapes`: one generator per category (manifold3d solids).
+- :mod:`~optimus_envs.objects.catalog`: the 72 seeded objects, the named sets 1/19/72.
+- :mod:`~optimus_envs.objects.decomposition`: CoACD convex parts, cached by mesh hash.
+- :mod:`~optimus_envs.objects.grasp_sampling`: antipodal grasp candidates on a mesh.
+- :mod:`~optimus_envs.objects.gripper_model`: the env's Panda hand as a floating gripper.
+- :mod:`~optimus_envs.objects.grasp_validation`: the MuJoCo close-lift-shake test.
+- :mod:`~optimus_envs.objects.acronym`: grasp sets in ACRONYM's HDF5 layout.
+- :mod:`~optimus_envs.objects.shapenet`: real ShapeNet meshes with ACRONYM grasps.
+- :mod:`~optimus_envs.objects.library`: ``load_object`` / ``load_grasps``, built on
+  first use and cached; ``object_set``.
+- :mod:`~optimus_envs.objects.cli`: ``optimus-objects build`` and ``list``.
+"""
