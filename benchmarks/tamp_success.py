@@ -27,6 +27,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from optimus_tamp.planner.config import SolverConfig
+
 RESULTS = Path(__file__).parent / "results"
 TARGETS = {  # issue targets: success rate, median plan time (s)
     "Stack": (0.95, 1.0),
@@ -207,7 +209,12 @@ def main() -> int:
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed-start", type=int, default=10_000)
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    parser.add_argument("--budget", type=float, default=5.0, help="planning budget (s)")
+    parser.add_argument(
+        "--budget",
+        type=float,
+        default=5.0,
+        help="planning budget (s) up to two objects; each further object adds 2.5 s",
+    )
     parser.add_argument("--datagen-demos", type=int, default=0)
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
@@ -216,6 +223,7 @@ def main() -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     stem = args.out / f"tamp_success_{task}"
     report: dict = {"env_id": args.env, "workers": args.workers, "budget_s": args.budget}
+    report["budget_per_object_s"] = SolverConfig().budget_per_object_s
     if (stem.with_suffix(".json")).exists():
         report |= {
             k: v

@@ -35,7 +35,12 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         default=None,
         help="camera names (default: the task's); 'none' writes a state-only dataset",
     )
-    parser.add_argument("--plan-budget", type=float, default=5.0, help="seconds per plan")
+    parser.add_argument(
+        "--plan-budget",
+        type=float,
+        default=5.0,
+        help="seconds per plan up to two objects; each further object adds 2.5 s",
+    )
     parser.add_argument("--stall-steps", type=int, default=5)
     parser.add_argument("--max-episodes", type=int, default=None)
     parser.add_argument("--plan-shard-size", type=int, default=5, help="seeds per plan shard")

@@ -22,11 +22,19 @@ class BindingConfig:
 
 @dataclass(frozen=True)
 class SolverConfig:
-    """Anytime TAMP: ``budget_s`` in total, stopping early once ``patience`` successive
+    """Anytime TAMP within a time budget, stopping early once ``patience`` successive
     bindings improve the best cost by less than ``min_improvement`` (relative), or when no
-    skeleton can beat it."""
+    skeleton can beat it.
+
+    The budget grows with the scene: ``budget_s`` covers up to two movable objects and each
+    further one adds ``budget_per_object_s`` (5 s for Stack, 10 s for four objects). With
+    a flat 5 s, 10 of 50 PickPlaceFour episodes ran out of time replanning mid-task; with
+    10 s, 7 did (84% against 76% success, benchmarks/tamp_success.py).
+    ``budget_per_object_s=0`` gives a flat budget.
+    """
 
     budget_s: float = 5.0
+    budget_per_object_s: float = 2.5
     patience: int = 2
     min_improvement: float = 0.02
     max_iterations: int = 40
@@ -39,3 +47,7 @@ class SolverConfig:
     motion: MotionConfig = field(default_factory=MotionConfig)
     timing: TimingConfig = field(default_factory=TimingConfig)
     binding: BindingConfig = field(default_factory=BindingConfig)
+
+    def budget_for(self, num_objects: int) -> float:
+        """The planning budget (s) for a scene with ``num_objects`` movable objects."""
+        return self.budget_s + self.budget_per_object_s * max(0, num_objects - 2)

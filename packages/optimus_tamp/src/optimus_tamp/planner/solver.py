@@ -88,13 +88,14 @@ class TampSolver:
         seed: int = 0,
         ik_seed: np.ndarray | None = None,
     ) -> PlanResult:
-        """Plan from ``world`` to its goal within ``budget_s`` seconds.
+        """Plan from ``world`` to its goal within ``budget_s`` seconds (default: the
+        config's budget for this many objects, :meth:`SolverConfig.budget_for`).
 
         ``ik_seed`` is the configuration IK starts from and stays close to (the episode's
         initial configuration); it defaults to the robot's current one.
         """
         started = time.perf_counter()
-        budget = self.config.budget_s if budget_s is None else budget_s
+        budget = self.config.budget_for(len(world.objects)) if budget_s is None else budget_s
         deadline = started + budget
         progress = _Progress()
         try:
