@@ -115,10 +115,6 @@ class MeshGeometry:
         heights = self.vertices @ np.asarray(rotation)[2]
         return float(-heights.min()), float(heights.max())
 
-    def footprint_radius(self) -> float:
-        """The largest horizontal distance of a vertex from the origin, upright (m)."""
-        return float(np.hypot(self.vertices[:, 0], self.vertices[:, 1]).max())
-
 
 ObjectGeometry = BoxGeometry | MeshGeometry
 

@@ -63,10 +63,6 @@ class ConvexDecomposition:
     def hulls(self) -> list[trimesh.Trimesh]:
         return [trimesh.convex.convex_hull(p) for p in self.parts]
 
-    @property
-    def volume(self) -> float:
-        return float(sum(h.volume for h in self.hulls()))
-
 
 def decomposition_cache_dir() -> Path:
     path = cache_root() / "objects" / "coacd"

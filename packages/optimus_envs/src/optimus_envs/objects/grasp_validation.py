@@ -53,15 +53,6 @@ class ValidationSettings:
     approach_offsets: tuple[float, ...] = (0.05, 0.1)
 
 
-@dataclass(frozen=True)
-class GraspOutcome:
-    """Per candidate: held or not, the finger opening when closed, and why it failed."""
-
-    held: np.ndarray  # (N,) bool
-    widths: np.ndarray  # (N,) finger opening after closing (m); 0 where it never closed
-    reasons: tuple[str, ...]  # "" for held grasps
-
-
 class GraspValidator:
     """One compiled scene (floating hand + object) that tests candidates one after another."""
 
@@ -201,11 +192,3 @@ class GraspValidator:
         if turn > s.max_rotation_slip_deg:
             return False, width, f"turned {turn:.0f} deg"
         return True, width, ""
-
-    def validate(self, transforms: np.ndarray) -> GraspOutcome:
-        results = [self.test(t) for t in transforms]
-        return GraspOutcome(
-            held=np.array([r[0] for r in results], bool),
-            widths=np.array([r[1] for r in results], float),
-            reasons=tuple(r[2] for r in results),
-        )

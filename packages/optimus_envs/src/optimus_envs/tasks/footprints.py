@@ -47,17 +47,6 @@ def overlap(a: Footprint, b: Footprint, clearance: float = 0.0) -> bool:
     return True
 
 
-def inside(footprint: Footprint, region: Region, margin: float = 0.0) -> bool:
-    x0, x1, y0, y1 = region
-    corners = footprint.corners()
-    return bool(
-        np.all(corners[:, 0] >= x0 + margin)
-        and np.all(corners[:, 0] <= x1 - margin)
-        and np.all(corners[:, 1] >= y0 + margin)
-        and np.all(corners[:, 1] <= y1 - margin)
-    )
-
-
 def sample_footprints(
     rng: np.random.Generator,
     half_sizes: list[tuple[float, float]],
