@@ -137,6 +137,9 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         self.render_camera = render_camera
 
         self._models: dict[int, mujoco.MjModel] = {}
+        # Object geometry is immutable: built once per object, not on every oracle() call
+        # (the TAMP expert calls it every step, and a mesh geometry copies mesh and grasps).
+        self._geometries: dict[ObjectSpec, ObjectGeometry] = {}
         self._camera_renderer: CameraRenderer | None = None
         self._video_renderer: CameraRenderer | None = None
         self._variant = -1
@@ -472,7 +475,7 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
             MovableObject(
                 name=spec.name,
                 pose=Pose(self.data.xpos[body], self.data.xquat[body]),
-                geometry=_oracle_geometry(spec),
+                geometry=self._oracle_geometry(spec),
                 mass=spec.mass,
             )
             for spec, body in zip(
@@ -492,6 +495,11 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
             goal=self._goal,
             held_object=held[0] if held else None,
         )
+
+    def _oracle_geometry(self, spec: ObjectSpec) -> ObjectGeometry:
+        if spec not in self._geometries:
+            self._geometries[spec] = _oracle_geometry(spec)
+        return self._geometries[spec]
 
     def collision_world(self) -> CollisionWorld:
         """A private model/data copy at the current configuration, for collision queries."""
