@@ -140,6 +140,8 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         # Object geometry is immutable: built once per object, not on every oracle() call
         # (the TAMP expert calls it every step, and a mesh geometry copies mesh and grasps).
         self._geometries: dict[ObjectSpec, ObjectGeometry] = {}
+        # Locating the URDF searches the installed packages: 0.56 ms, once is enough.
+        self._urdf_path = panda_urdf_path()
         self._camera_renderer: CameraRenderer | None = None
         self._video_renderer: CameraRenderer | None = None
         self._variant = -1
@@ -469,7 +471,7 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
             base_pose=Pose(self.data.xpos[base], self.data.xquat[base]),
             eef_pose=Pose(self.data.xpos[tcp], self.data.xquat[tcp]),
             eef_frame=panda.TCP_BODY,
-            urdf_path=panda_urdf_path(),
+            urdf_path=self._urdf_path,
         )
         objects = tuple(
             MovableObject(
