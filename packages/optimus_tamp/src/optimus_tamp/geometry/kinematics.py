@@ -31,7 +31,10 @@ class IKConfig:
     damping: float = 1e-6
     max_iterations: int = 100  # per solve: the seeded one, then each restart
     max_restarts: int = 3
-    time_cap_s: float = 0.05  # safety net; the iteration budget normally ends first
+    # A safety net only: the iteration budget ends a solve within about a millisecond.
+    # At 0.05 s a solve descheduled under load (two CI workers) hit the cap and a
+    # straight-line approach came back infeasible, so plans depended on machine load.
+    time_cap_s: float = 1.0
 
 
 class PandaKinematics:
