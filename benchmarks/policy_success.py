@@ -3,7 +3,8 @@
     uv run python benchmarks/policy_success.py [--steps 20000] [--baseline-steps N]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
-   generated once under ``benchmarks/data/``.
+   generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.05) on
+   the executed actions so the demos show corrections (``optimus_tamp.datagen.noise``).
 2. Each policy type trained with ``lerobot-train`` (through ``optimus train``: the train
    episodes, batch 16, the paper's optimiser and schedule) for ``--steps``; runs live in
    ``benchmarks/runs/`` and a finished run is reused.
@@ -27,21 +28,30 @@ POLICIES = ("optimus_transformer_gmm", "optimus_bc_mlp", "optimus_bc_rnn", "opti
 TARGET = 0.95
 
 
-def dataset(demos: int, preset: str) -> Path:
+def dataset(demos: int, preset: str, action_noise: float) -> Path:
     from optimus_tamp.datagen.config import DatagenConfig
     from optimus_tamp.datagen.generate import generate
 
     cameras = () if preset == "lowdim" else None
-    root = (DATA / f"stack_{'state' if cameras == () else 'cameras'}_{demos}").resolve()
+    kind = "state" if cameras == () else "cameras"
+    root = (DATA / f"stack_{kind}_{demos}_noise{action_noise:g}").resolve()
     if not (root / "meta" / "info.json").exists():
-        generate(DatagenConfig("Optimus/Stack-v0", demos, root, workers=2, camera_names=cameras))
+        config = DatagenConfig(
+            "Optimus/Stack-v0",
+            demos,
+            root,
+            workers=2,
+            camera_names=cameras,
+            action_noise=action_noise,
+        )
+        generate(config)
     return root
 
 
 def train(kind: str, root: Path, preset: str, steps: int, device: str | None) -> Path:
     from optimus_policy.train import main as train_main
 
-    run = (RUNS / f"{kind}_{preset}_{steps}").resolve()
+    run = (RUNS / f"{root.name}_{kind}_{preset}_{steps}").resolve()
     if (run / "checkpoints" / "last" / "pretrained_model" / "model.safetensors").exists():
         return run
     command = [
@@ -108,6 +118,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--demos", type=int, default=1000)
     parser.add_argument("--preset", default="lowdim")
+    parser.add_argument("--action-noise", type=float, default=0.05, help="datagen noise std")
     parser.add_argument("--steps", type=int, default=20_000)
     parser.add_argument(
         "--baseline-steps", type=int, default=None, help="for the baselines (default: --steps)"
@@ -119,7 +130,7 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    root = dataset(args.demos, args.preset)
+    root = dataset(args.demos, args.preset, args.action_noise)
     summaries = []
     baseline_steps = args.baseline_steps or args.steps
     steps = {k: args.steps if k == POLICIES[0] else baseline_steps for k in args.policies}
@@ -136,6 +147,7 @@ def main() -> int:
         "dataset": str(root),
         "demos": args.demos,
         "preset": args.preset,
+        "action_noise": args.action_noise,
         "steps": steps,
         "episodes": args.episodes,
         "seeds": args.seeds,
@@ -144,7 +156,8 @@ def main() -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "policy_success.json").write_text(json.dumps(report, indent=2))
     header = (
-        f"# Policies on Optimus/Stack-v0 ({args.demos} TAMP demos, preset {args.preset}, "
+        f"# Policies on Optimus/Stack-v0 ({args.demos} TAMP demos with action noise "
+        f"{args.action_noise:g}, preset {args.preset}, "
         f"{args.episodes} held-out problems x {args.seeds} seeds)\n\n"
         f"Training steps (batch 16): {', '.join(f'{k} {v}' for k, v in steps.items())}\n\n"
     )

@@ -42,6 +42,13 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         help="seconds per plan up to two objects; each further object adds 2.5 s",
     )
     parser.add_argument("--stall-steps", type=int, default=5)
+    parser.add_argument(
+        "--action-noise",
+        type=float,
+        default=0.0,
+        help="std of Gaussian noise on the executed arm actions (normalised units); the "
+        "labels stay the expert's clean actions, so demos show corrections (DART)",
+    )
     parser.add_argument("--max-episodes", type=int, default=None)
     parser.add_argument("--plan-shard-size", type=int, default=5, help="seeds per plan shard")
     parser.add_argument("--render-shard-size", type=int, default=20, help="demos per shard")
@@ -76,6 +83,7 @@ def config_from_args(args: argparse.Namespace) -> DatagenConfig:
         camera_names=_cameras(args.cameras),
         plan_budget_s=args.plan_budget,
         stall_steps=args.stall_steps,
+        action_noise=args.action_noise,
         max_episodes=args.max_episodes,
         plan_shard_size=args.plan_shard_size,
         render_shard_size=args.render_shard_size,

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from optimus_tamp.datagen.filters import DEFAULT_WORKSPACE, WorkspaceBox
+from optimus_tamp.datagen.noise import ActionNoise
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,9 @@ class DatagenConfig:
     validation_fraction: float = 0.1
     workspace: WorkspaceBox = field(default_factory=lambda: DEFAULT_WORKSPACE)
     length_sigmas: float = 2.0
+    # Std of the Gaussian noise on the executed arm actions (normalised units); the
+    # dataset's labels stay the expert's clean actions. See optimus_tamp.datagen.noise.
+    action_noise: float = 0.0
 
     def __post_init__(self) -> None:
         if self.num_demos < 1:
@@ -39,6 +43,7 @@ class DatagenConfig:
             raise ValueError(f"--workers must be at least 1, got {self.workers}.")
         if not 0.0 <= self.validation_fraction < 1.0:
             raise ValueError("The validation fraction must be in [0, 1).")
+        ActionNoise(self.action_noise)  # validates the std
 
     @property
     def attempt_limit(self) -> int:
@@ -77,6 +82,7 @@ class DatagenConfig:
             "stall_steps": self.stall_steps,
             "plan_shard_size": self.plan_shard_size,
             "workspace": asdict(self.workspace),
+            "action_noise": self.action_noise,
         }
 
 

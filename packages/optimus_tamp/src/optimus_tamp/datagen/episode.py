@@ -5,6 +5,10 @@ episodes are worth rendering. So the expert runs in a state-only env and records
 actions and the initial simulator state; kept episodes are then replayed from that state
 in a camera env. The env is deterministic, so the replay is the same trajectory, which
 :func:`replay_episode` verifies bitwise at the end.
+
+With action noise (:mod:`optimus_tamp.datagen.noise`) a record holds two action streams:
+``actions``, the expert's clean commands (the training labels), and ``executed_actions``,
+what the env was stepped with. The replay steps with the executed ones.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import numpy as np
 
 from optimus_envs.env import PhysicsDivergedError
 from optimus_tamp.datagen.filters import WorkspaceBox, tcp_path_length
+from optimus_tamp.datagen.noise import ActionNoise
 from optimus_tamp.execution.expert import ExpertFailure, TampExpert
 
 
@@ -32,7 +37,7 @@ class EpisodeRecord:
     failure_reason: str | None  # short category: a planner FailureReason, truncated, ...
     initial_sim_state: np.ndarray
     final_sim_state: np.ndarray
-    actions: np.ndarray  # (T, action_dim) float32
+    actions: np.ndarray  # (T, action_dim) float32: the expert's commands (labels)
     tcp_positions: np.ndarray  # (T + 1, 3)
     plan_time_s: float
     plan_cost: float
@@ -40,6 +45,12 @@ class EpisodeRecord:
     skeleton: tuple[str, ...]
     wall_time_s: float
     extras: dict[str, Any] = field(default_factory=dict)
+    # (T, action_dim) float32: what the env was stepped with; None = the same as actions.
+    executed_actions: np.ndarray | None = None
+
+    @property
+    def stepped_actions(self) -> np.ndarray:
+        return self.actions if self.executed_actions is None else self.executed_actions
 
     @property
     def length(self) -> int:
@@ -53,20 +64,27 @@ class EpisodeRecord:
         return box.contains(self.tcp_positions)
 
 
-def run_expert_episode(expert: TampExpert, seed: int) -> EpisodeRecord:
-    """Reset with ``seed`` and let the expert act until the episode ends."""
+def run_expert_episode(
+    expert: TampExpert, seed: int, noise: ActionNoise | None = None
+) -> EpisodeRecord:
+    """Reset with ``seed`` and let the expert act until the episode ends, stepping with
+    its actions perturbed by ``noise`` (none by default)."""
     started = time.perf_counter()
     base = expert.unwrapped
+    noise = noise or ActionNoise()
+    rng = noise.generator(seed)
     expert.reset(seed=seed)
     initial = base.get_sim_state()
-    actions, tcp = [], [base.agent_pos()[:3].astype(np.float64)]
+    actions, executed, tcp = [], [], [base.agent_pos()[:3].astype(np.float64)]
     info: dict[str, Any] = {"is_success": False, "expert": expert.expert_info()}
     failure = reason = None
     try:
         while True:
             action = expert.expert_action()
-            _, _, terminated, truncated, info = expert.step(action)
+            stepped = noise.perturb(action, rng)
+            _, _, terminated, truncated, info = expert.step(stepped)
             actions.append(action)
+            executed.append(stepped)
             tcp.append(base.data.xpos[base.index.tcp_body].copy())
             if terminated or truncated:
                 if truncated and not info["is_success"]:
@@ -79,6 +97,7 @@ def run_expert_episode(expert: TampExpert, seed: int) -> EpisodeRecord:
         failure, reason = str(error), "physics_diverged"
         info = {"is_success": False, "expert": expert.expert_info()}
     stats = info["expert"]
+    shape = (len(actions), *expert.action_space.shape)
     return EpisodeRecord(
         seed=seed,
         success=bool(info["is_success"]),
@@ -86,8 +105,9 @@ def run_expert_episode(expert: TampExpert, seed: int) -> EpisodeRecord:
         failure_reason=reason,
         initial_sim_state=initial,
         final_sim_state=base.get_sim_state(),
-        actions=np.array(actions, dtype=np.float32).reshape(
-            len(actions), *expert.action_space.shape
+        actions=np.array(actions, dtype=np.float32).reshape(shape),
+        executed_actions=(
+            np.array(executed, dtype=np.float32).reshape(shape) if noise.std > 0 else None
         ),
         tcp_positions=np.array(tcp),
         plan_time_s=float(stats["plan_time_s"]),
@@ -105,7 +125,8 @@ def run_expert_episode(expert: TampExpert, seed: int) -> EpisodeRecord:
 @dataclass(frozen=True)
 class Frame:
     observation: dict[str, Any]
-    action: np.ndarray
+    action: np.ndarray  # the label
+    executed_action: np.ndarray  # what the env was stepped with
     sim_state: np.ndarray
 
 
@@ -114,13 +135,14 @@ class ReplayMismatch(RuntimeError):
 
 
 def replay_episode(env: gym.Env, record: EpisodeRecord) -> Iterator[Frame]:
-    """Yield (observation before the action, action, simulator state) per step."""
+    """Yield (observation before the action, label, executed action, simulator state) per
+    step."""
     base = env.unwrapped
     observation, _ = env.reset(options={"sim_state": record.initial_sim_state})
-    for action in record.actions:
+    for action, stepped in zip(record.actions, record.stepped_actions, strict=True):
         state = base.get_sim_state()
-        yield Frame(observation, action, state)
-        observation, *_ = env.step(action)
+        yield Frame(observation, action, stepped, state)
+        observation, *_ = env.step(stepped)
     if not np.array_equal(base.get_sim_state(), record.final_sim_state):
         raise ReplayMismatch(
             f"Replaying seed {record.seed} did not reproduce its final simulator state."

@@ -2,7 +2,9 @@
 
 ``sim_state`` is a top-level key on purpose: policies map only ``observation.*`` keys to
 inputs, so the full simulator state (float64, exact) rides along for restoring and
-re-rendering any frame without ever becoming a policy input.
+re-rendering any frame without ever becoming a policy input. ``executed_action`` is
+top-level for the same reason: it is what the env was stepped with, which differs from
+the ``action`` label when data generation injects action noise.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ AGENT_POS_NAMES = [
 EE_ACTION_NAMES = ["dx", "dy", "dz", "drx", "dry", "drz", "gripper"]
 JOINT_ACTION_NAMES = [f"dq{i}" for i in range(1, 8)] + ["gripper"]
 SIM_STATE_KEY = "sim_state"
+EXECUTED_ACTION_KEY = "executed_action"
 ROBOT_TYPE = "franka_panda"
 
 
@@ -55,16 +58,24 @@ def lerobot_features(env: gym.Env) -> dict[str, dict[str, Any]]:
             "names": state_names,
         },
         "action": {"dtype": "float32", "shape": (len(action_names),), "names": action_names},
+        EXECUTED_ACTION_KEY: {
+            "dtype": "float32",
+            "shape": (len(action_names),),
+            "names": action_names,
+        },
         SIM_STATE_KEY: {"dtype": "float64", "shape": (base.sim_state_size,), "names": None},
     }
     return features
 
 
-def frame_dict(observation: dict[str, Any], action, sim_state, task: str) -> dict[str, Any]:
+def frame_dict(
+    observation: dict[str, Any], action, executed_action, sim_state, task: str
+) -> dict[str, Any]:
     frame = {image_key(camera): image for camera, image in observation.get("pixels", {}).items()}
     frame["observation.state"] = observation["agent_pos"]
     frame["observation.environment_state"] = observation["environment_state"].astype("float32")
     frame["action"] = action
+    frame[EXECUTED_ACTION_KEY] = executed_action
     frame[SIM_STATE_KEY] = sim_state
     frame["task"] = task
     return frame

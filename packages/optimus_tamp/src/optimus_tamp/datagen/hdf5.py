@@ -4,6 +4,8 @@ Layout, as robomimic and MimicGen read it: ``data`` carries ``total`` and ``env_
 JSON string with ``env_name``, ``type`` and ``env_kwargs``); each ``data/demo_i`` carries
 ``num_samples`` and holds ``actions``, ``states`` (the full simulator state, for resets),
 ``rewards``, ``dones`` and ``obs/<key>``; ``mask/train`` and ``mask/valid`` list demo names.
+``executed_actions`` (ours) holds what the env was stepped with: ``actions`` are the
+expert's labels, and the two differ when data generation injects action noise.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ ENV_TYPE_GYM = 2
 @dataclass
 class DemoArrays:
     actions: np.ndarray
+    executed_actions: np.ndarray
     states: np.ndarray
     rewards: np.ndarray
     dones: np.ndarray
@@ -34,6 +37,7 @@ def write_demo(group: h5py.Group, demo: DemoArrays) -> None:
     for key, value in demo.attrs.items():
         group.attrs[key] = value
     group.create_dataset("actions", data=demo.actions)
+    group.create_dataset("executed_actions", data=demo.executed_actions)
     group.create_dataset("states", data=demo.states)
     group.create_dataset("rewards", data=demo.rewards)
     group.create_dataset("dones", data=demo.dones)

@@ -24,6 +24,11 @@ _SCALARS = (
 
 def save_records(records: list[EpisodeRecord], directory: Path) -> None:
     arrays = {f"{i}/{name}": getattr(r, name) for i, r in enumerate(records) for name in _ARRAYS}
+    arrays |= {
+        f"{i}/executed_actions": r.executed_actions
+        for i, r in enumerate(records)
+        if r.executed_actions is not None
+    }
     np.savez(directory / "records.npz", **arrays)
     meta = [
         {name: getattr(r, name) for name in _SCALARS}
@@ -42,6 +47,7 @@ def load_records(directory: Path) -> list[EpisodeRecord]:
                 skeleton=tuple(m["skeleton"]),
                 extras=m["extras"],
                 **{name: arrays[f"{i}/{name}"] for name in _ARRAYS},
+                executed_actions=arrays.get(f"{i}/executed_actions"),
             )
             for i, m in enumerate(meta)
         ]

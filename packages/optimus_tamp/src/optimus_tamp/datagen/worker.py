@@ -21,6 +21,7 @@ from optimus_tamp.datagen.config import DatagenConfig
 from optimus_tamp.datagen.episode import EpisodeRecord, replay_episode, run_expert_episode
 from optimus_tamp.datagen.features import ROBOT_TYPE, frame_dict, image_key, lerobot_features
 from optimus_tamp.datagen.hdf5 import DemoArrays, write_demo
+from optimus_tamp.datagen.noise import ActionNoise
 from optimus_tamp.datagen.records import save_records
 from optimus_tamp.execution.expert import TampExpert
 from optimus_tamp.planner.config import SolverConfig
@@ -60,7 +61,8 @@ def _runtime() -> Runtime:
 def plan_shard(seeds: list[int], directory: Path) -> list[dict]:
     """Run the expert on ``seeds`` and commit their records as one plan shard."""
     runtime = _runtime()
-    records = [run_expert_episode(runtime.expert, seed) for seed in seeds]
+    noise = ActionNoise(runtime.config.action_noise)
+    records = [run_expert_episode(runtime.expert, seed, noise) for seed in seeds]
     with atomic_directory(directory) as temporary:
         save_records(records, temporary)
     return [summarise(r, runtime.config) for r in records]
@@ -103,7 +105,13 @@ def render_shard(shard: int, records: list[EpisodeRecord], directory: Path) -> l
             try:
                 for frame in frames:
                     dataset.add_frame(
-                        frame_dict(frame.observation, frame.action, frame.sim_state, task)
+                        frame_dict(
+                            frame.observation,
+                            frame.action,
+                            frame.executed_action,
+                            frame.sim_state,
+                            task,
+                        )
                     )
                 # Spawned workers cannot use LeRobot's parallel encoder (it forks children).
                 dataset.save_episode(parallel_encoding=False)
@@ -135,6 +143,7 @@ def _demo_arrays(frames, cameras: tuple[str, ...], record: EpisodeRecord) -> Dem
     obs["environment_state"] = np.stack([f.observation["environment_state"] for f in frames])
     return DemoArrays(
         actions=np.stack([f.action for f in frames]),
+        executed_actions=np.stack([f.executed_action for f in frames]),
         states=np.stack([f.sim_state for f in frames]),
         rewards=rewards,
         dones=dones,
