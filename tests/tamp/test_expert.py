@@ -99,3 +99,23 @@ def test_expert_replans_when_the_grasp_misses():
     assert info["is_success"]
     assert info["expert"]["replans"] >= 1
     assert "did not hold" in info["expert"]["replan_reasons"][0]
+
+
+def test_expert_holds_still_when_the_goal_already_holds():
+    """A replan that finds nothing left to do (the planner sees the tower built, the env
+    does not yet call it a success) holds the arm still with the gripper open."""
+    import mujoco
+
+    env = TampExpert(gym.make("Optimus/Stack-v0", obs_type="state"))
+    env.reset(seed=0)
+    base = env.unwrapped
+    base_block = base.index.object_qpos[base.index.object_slot("cube_0")]
+    top_block = base.index.object_qpos[base.index.object_slot("cube_1")]
+    base.data.qpos[top_block : top_block + 7] = base.data.qpos[base_block : base_block + 7]
+    base.data.qpos[top_block + 2] += 0.025 + 0.02
+    mujoco.mj_forward(base.model, base.data)
+    env._replan(initial=False)
+    assert env.expert.status == "executing" and env.plan.segments == ()
+    assert len(env._steps) == env.stall_steps
+    action = env.expert_action()
+    assert action[-1] == -1.0 and np.abs(action[:6]).max() < 0.05

@@ -243,6 +243,13 @@ class TampExpert(gym.Wrapper):
             return
         self.plan = result
         self._steps = schedule(result, self.stall_steps)
+        if not self._steps:
+            # The goal already holds for the planner (say, a block set down a little
+            # off, still rocking) but not yet for the env: hold still with the gripper
+            # open for a stall, then the monitor checks success again.
+            self._steps = [
+                ScheduledStep(world.robot.q.copy(), False, 0, SegmentKind.RELEASE)
+            ] * self.stall_steps
         self._cursor = 0
         self.expert.status = "executing"
         self.expert.cost = result.cost

@@ -29,6 +29,8 @@ def schedule(plan: TampPlan, stall_steps: int) -> list[ScheduledStep]:
     if stall_steps < 1:
         raise ValueError(f"stall_steps must be at least 1, got {stall_steps}.")
     steps: list[ScheduledStep] = []
+    if not plan.segments:  # the goal already holds: nothing to do
+        return steps
     last_q: np.ndarray | None = None
     # Every motion segment is sampled at the control period.
     control_dt = next(s.trajectory.dt for s in plan.segments if s.trajectory is not None)
