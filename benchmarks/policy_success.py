@@ -3,8 +3,9 @@
     uv run python benchmarks/policy_success.py [--steps 20000] [--baseline-steps N]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
-   generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.05) on
-   the executed actions so the demos show corrections (``optimus_tamp.datagen.noise``).
+   generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.1, and
+   0.02 on rotations) on the executed actions so the demos show corrections
+   (``optimus_tamp.datagen.noise``).
 2. Each policy type trained with ``lerobot-train`` (through ``optimus train``: the train
    episodes, batch 16, the paper's optimiser and schedule) for ``--steps``; runs live in
    ``benchmarks/runs/`` and a finished run is reused.
@@ -28,13 +29,15 @@ POLICIES = ("optimus_transformer_gmm", "optimus_bc_mlp", "optimus_bc_rnn", "opti
 TARGET = 0.95
 
 
-def dataset(demos: int, preset: str, action_noise: float) -> Path:
+def dataset(demos: int, preset: str, action_noise: float, rotation_noise: float | None) -> Path:
     from optimus_tamp.datagen.config import DatagenConfig
     from optimus_tamp.datagen.generate import generate
 
     cameras = () if preset == "lowdim" else None
     kind = "state" if cameras == () else "cameras"
-    root = (DATA / f"stack_{kind}_{demos}_noise{action_noise:g}").resolve()
+    name = f"stack_{kind}_{demos}_noise{action_noise:g}"
+    name += "" if rotation_noise is None else f"_rot{rotation_noise:g}"
+    root = (DATA / name).resolve()
     if not (root / "meta" / "info.json").exists():
         config = DatagenConfig(
             "Optimus/Stack-v0",
@@ -43,6 +46,7 @@ def dataset(demos: int, preset: str, action_noise: float) -> Path:
             workers=2,
             camera_names=cameras,
             action_noise=action_noise,
+            action_noise_rotation=rotation_noise,
         )
         generate(config)
     return root
@@ -118,7 +122,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--demos", type=int, default=1000)
     parser.add_argument("--preset", default="lowdim")
-    parser.add_argument("--action-noise", type=float, default=0.05, help="datagen noise std")
+    parser.add_argument("--action-noise", type=float, default=0.1, help="datagen noise std")
+    parser.add_argument(
+        "--action-noise-rotation", type=float, default=0.02, help="its std on rotations"
+    )
     parser.add_argument("--steps", type=int, default=20_000)
     parser.add_argument(
         "--baseline-steps", type=int, default=None, help="for the baselines (default: --steps)"
@@ -130,7 +137,7 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    root = dataset(args.demos, args.preset, args.action_noise)
+    root = dataset(args.demos, args.preset, args.action_noise, args.action_noise_rotation)
     summaries = []
     baseline_steps = args.baseline_steps or args.steps
     steps = {k: args.steps if k == POLICIES[0] else baseline_steps for k in args.policies}
@@ -148,6 +155,7 @@ def main() -> int:
         "demos": args.demos,
         "preset": args.preset,
         "action_noise": args.action_noise,
+        "action_noise_rotation": args.action_noise_rotation,
         "steps": steps,
         "episodes": args.episodes,
         "seeds": args.seeds,
@@ -157,7 +165,7 @@ def main() -> int:
     (args.out / "policy_success.json").write_text(json.dumps(report, indent=2))
     header = (
         f"# Policies on Optimus/Stack-v0 ({args.demos} TAMP demos with action noise "
-        f"{args.action_noise:g}, preset {args.preset}, "
+        f"{args.action_noise:g} (rotation {args.action_noise_rotation}), preset {args.preset}, "
         f"{args.episodes} held-out problems x {args.seeds} seeds)\n\n"
         f"Training steps (batch 16): {', '.join(f'{k} {v}' for k, v in steps.items())}\n\n"
     )

@@ -23,6 +23,20 @@ def test_noise_spares_the_gripper_and_clips():
     assert 0.2 < samples[:, 1].std() < 0.4
 
 
+def test_rotation_noise_has_its_own_std_in_task_space_only():
+    noise = ActionNoise(0.1, rotation_std=0.01)
+    task_space = np.stack(
+        [noise.perturb(np.zeros(7, np.float32), noise.generator(s)) for s in range(400)]
+    )
+    assert np.all(np.abs(task_space[:, :3].std(0) - 0.1) < 0.015)
+    assert np.all(np.abs(task_space[:, 3:6].std(0) - 0.01) < 0.0015)
+    joint_space = np.stack(
+        [noise.perturb(np.zeros(8, np.float32), noise.generator(s)) for s in range(400)]
+    )
+    assert np.all(np.abs(joint_space[:, :7].std(0) - 0.1) < 0.015)
+    assert ActionNoise(0.0, rotation_std=0.02).enabled
+
+
 def test_noise_is_seeded_and_zero_std_is_the_identity():
     noise = ActionNoise(0.05)
     action = np.zeros(7, dtype=np.float32)
@@ -38,6 +52,8 @@ def test_bad_noise_std_fails_loudly(std, tmp_path):
         ActionNoise(std)
     with pytest.raises(ValueError, match="action noise std"):
         DatagenConfig("Optimus/Stack-v0", 1, tmp_path / "d", action_noise=std)
+    with pytest.raises(ValueError, match="action noise rotation std"):
+        DatagenConfig("Optimus/Stack-v0", 1, tmp_path / "d", action_noise_rotation=std)
 
 
 @pytest.fixture(scope="module")

@@ -49,6 +49,12 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         help="std of Gaussian noise on the executed arm actions (normalised units); the "
         "labels stay the expert's clean actions, so demos show corrections (DART)",
     )
+    parser.add_argument(
+        "--action-noise-rotation",
+        type=float,
+        default=None,
+        help="its std on the ee_delta_pose rotation dims (default: --action-noise)",
+    )
     parser.add_argument("--max-episodes", type=int, default=None)
     parser.add_argument("--plan-shard-size", type=int, default=5, help="seeds per plan shard")
     parser.add_argument("--render-shard-size", type=int, default=20, help="demos per shard")
@@ -84,6 +90,7 @@ def config_from_args(args: argparse.Namespace) -> DatagenConfig:
         plan_budget_s=args.plan_budget,
         stall_steps=args.stall_steps,
         action_noise=args.action_noise,
+        action_noise_rotation=args.action_noise_rotation,
         max_episodes=args.max_episodes,
         plan_shard_size=args.plan_shard_size,
         render_shard_size=args.render_shard_size,

@@ -35,6 +35,11 @@ class DatagenConfig:
     # Std of the Gaussian noise on the executed arm actions (normalised units); the
     # dataset's labels stay the expert's clean actions. See optimus_tamp.datagen.noise.
     action_noise: float = 0.0
+    action_noise_rotation: float | None = None  # ee_delta_pose rotation dims; None = the same
+
+    @property
+    def noise(self) -> ActionNoise:
+        return ActionNoise(self.action_noise, self.action_noise_rotation)
 
     def __post_init__(self) -> None:
         if self.num_demos < 1:
@@ -43,7 +48,7 @@ class DatagenConfig:
             raise ValueError(f"--workers must be at least 1, got {self.workers}.")
         if not 0.0 <= self.validation_fraction < 1.0:
             raise ValueError("The validation fraction must be in [0, 1).")
-        ActionNoise(self.action_noise)  # validates the std
+        ActionNoise(self.action_noise, self.action_noise_rotation)  # validates the stds
 
     @property
     def attempt_limit(self) -> int:
@@ -83,6 +88,7 @@ class DatagenConfig:
             "plan_shard_size": self.plan_shard_size,
             "workspace": asdict(self.workspace),
             "action_noise": self.action_noise,
+            "action_noise_rotation": self.action_noise_rotation,
         }
 
 

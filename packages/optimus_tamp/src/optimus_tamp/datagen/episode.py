@@ -107,7 +107,7 @@ def run_expert_episode(
         final_sim_state=base.get_sim_state(),
         actions=np.array(actions, dtype=np.float32).reshape(shape),
         executed_actions=(
-            np.array(executed, dtype=np.float32).reshape(shape) if noise.std > 0 else None
+            np.array(executed, dtype=np.float32).reshape(shape) if noise.enabled else None
         ),
         tcp_positions=np.array(tcp),
         plan_time_s=float(stats["plan_time_s"]),

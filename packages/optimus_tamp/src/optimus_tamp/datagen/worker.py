@@ -21,7 +21,6 @@ from optimus_tamp.datagen.config import DatagenConfig
 from optimus_tamp.datagen.episode import EpisodeRecord, replay_episode, run_expert_episode
 from optimus_tamp.datagen.features import ROBOT_TYPE, frame_dict, image_key, lerobot_features
 from optimus_tamp.datagen.hdf5 import DemoArrays, write_demo
-from optimus_tamp.datagen.noise import ActionNoise
 from optimus_tamp.datagen.records import save_records
 from optimus_tamp.execution.expert import TampExpert
 from optimus_tamp.planner.config import SolverConfig
@@ -61,7 +60,7 @@ def _runtime() -> Runtime:
 def plan_shard(seeds: list[int], directory: Path) -> list[dict]:
     """Run the expert on ``seeds`` and commit their records as one plan shard."""
     runtime = _runtime()
-    noise = ActionNoise(runtime.config.action_noise)
+    noise = runtime.config.noise
     records = [run_expert_episode(runtime.expert, seed, noise) for seed in seeds]
     with atomic_directory(directory) as temporary:
         save_records(records, temporary)
