@@ -41,4 +41,8 @@ class OptimusBCMLPPolicy(OptimusPolicy):
 
     @torch.inference_mode()
     def predict_action_chunk(self, batch: dict[str, torch.Tensor], **kwargs) -> torch.Tensor:
-        return gmm_sample(self._params(batch), low_noise=self.config.low_noise_eval)[:, None]
+        return gmm_sample(
+            self._params(batch),
+            low_noise=self.config.low_noise_eval,
+            vote_dim=self.config.gripper_vote_dim,
+        )[:, None]

@@ -51,4 +51,8 @@ class OptimusBCRNNPolicy(OptimusPolicy):
         frame = {key: value[:, None] for key, value in self.inputs(batch).items()}
         output, self._hidden = self.rnn(self.features(frame), self._hidden)
         self._steps += 1
-        return gmm_sample(self.head(output[:, -1]), low_noise=self.config.low_noise_eval)[:, None]
+        return gmm_sample(
+            self.head(output[:, -1]),
+            low_noise=self.config.low_noise_eval,
+            vote_dim=self.config.gripper_vote_dim,
+        )[:, None]

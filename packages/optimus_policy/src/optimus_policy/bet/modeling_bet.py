@@ -83,4 +83,10 @@ class OptimusBeTPolicy(OptimusPolicy):
         chosen = torch.multinomial(probabilities, 1)[:, 0]
         index = chosen[:, None, None].expand(-1, 1, offsets.shape[-1])
         action = self.bin_centres[chosen] + offsets.gather(1, index)[:, 0]
+        dim = self.config.gripper_vote_dim
+        if dim is not None:
+            # Each bin's own action (centre plus offset) votes with its probability.
+            per_bin = self.bin_centres[None, :, dim] + offsets[..., dim]
+            closes = (probabilities * (per_bin > 0)).sum(-1) > 0.5
+            action[:, dim] = torch.where(closes, 1.0, -1.0).to(action.dtype)
         return action.clamp(-1.0, 1.0)[:, None]

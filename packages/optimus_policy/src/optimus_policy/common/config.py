@@ -68,6 +68,10 @@ class OptimusPolicyConfig(PreTrainedConfig):
     gmm_modes: int = 5
     gmm_min_std: float = 1e-4
     low_noise_eval: bool = True
+    # The action dim that is a binary command (Optimus: -1, the gripper). Set, evaluation
+    # gives it the sign the predicted distribution makes more probable instead of the
+    # sampled mode's (common/gmm). None = robomimic's plain sampling, as in the paper.
+    gripper_vote_dim: int | None = None
     # Rollouts encode only the newest frame and reuse the window's earlier tokens.
     cache_rollout_tokens: bool = True
     # "bfloat16" / "float16" / "float32"; None picks bfloat16 on CUDA, float32 elsewhere.
@@ -115,6 +119,10 @@ class OptimusPolicyConfig(PreTrainedConfig):
             raise ValueError("normalization_std_floor must be positive.")
         if self.context_length < 1:
             raise ValueError("context_length must be at least 1.")
+        if self.gripper_vote_dim is not None and not isinstance(self.gripper_vote_dim, int):
+            raise ValueError(
+                f"gripper_vote_dim must be an int or None, got {self.gripper_vote_dim!r}."
+            )
 
     # --- inputs ---------------------------------------------------------------------------
     @property
@@ -143,6 +151,12 @@ class OptimusPolicyConfig(PreTrainedConfig):
             raise ValueError(
                 f"Preset {self.preset!r} uses cameras but the dataset has none; use "
                 "--policy.preset=lowdim for state-only datasets."
+            )
+        dim = self.gripper_vote_dim
+        if dim is not None and not -self.action_dim <= dim < self.action_dim:
+            raise ValueError(
+                f"gripper_vote_dim={dim} is outside the {self.action_dim}-dim action; use -1 "
+                "for the Optimus gripper or None to sample it."
             )
         shapes = {tuple(self.input_features[k].shape) for k in self.camera_keys}
         if len(shapes) > 1:

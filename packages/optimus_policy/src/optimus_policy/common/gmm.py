@@ -5,6 +5,13 @@ floor of 1e-4, and mixture weights are logits. Training minimises ``-log p(a)``.
 evaluation robomimic's *low-noise* mode sets every scale to the floor, so the action is
 (almost exactly) the mean of a sampled mode: the policy commits to one behaviour instead
 of averaging modes or adding noise.
+
+A binary action dimension (the Optimus gripper: ``> 0`` closes) can optionally be decided
+by the whole mixture instead (``vote_dim``): it takes the sign that the mixture makes more
+probable, ``P(a > 0) = sum_k w_k Phi(mu_k / sigma_k)``. Sampling a mode per step lets a
+low-weight mode that disagrees about the gripper open it mid-carry; on Stack, rollouts of
+one checkpoint toggled the gripper 3 to 21 times per episode where the expert toggles it
+twice.
 """
 
 from __future__ import annotations
@@ -49,10 +56,24 @@ def gmm_log_prob(params: GMMParams, actions: torch.Tensor) -> torch.Tensor:
     return torch.logsumexp(component + params.logits.log_softmax(-1), dim=-1)
 
 
+def probability_positive(params: GMMParams, dim: int) -> torch.Tensor:
+    """``P(a[dim] > 0)`` under the mixture, per batch element."""
+    weights = params.logits.softmax(-1)
+    z = params.means[..., dim] / params.scales[..., dim]
+    return (weights * 0.5 * (1.0 + torch.erf(z / math.sqrt(2.0)))).sum(-1)
+
+
 def gmm_sample(
-    params: GMMParams, low_noise: bool, generator: torch.Generator | None = None
+    params: GMMParams,
+    low_noise: bool,
+    generator: torch.Generator | None = None,
+    vote_dim: int | None = None,
 ) -> torch.Tensor:
-    """One action per batch element: a sampled mode, plus noise (tiny if ``low_noise``)."""
+    """One action per batch element: a sampled mode, plus noise (tiny if ``low_noise``).
+
+    With ``vote_dim``, that dimension is instead +1 or -1, whichever sign the mixture
+    makes more probable (see the module docstring).
+    """
     probabilities = params.logits.softmax(-1).reshape(-1, params.logits.shape[-1])
     modes = torch.multinomial(probabilities, 1, generator=generator).view(params.logits.shape[:-1])
     index = modes[..., None, None].expand(*modes.shape, 1, params.means.shape[-1])
@@ -61,4 +82,8 @@ def gmm_sample(
     if low_noise:
         scale = torch.full_like(scale, 1e-4)
     noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
-    return mean + scale * noise
+    action = mean + scale * noise
+    if vote_dim is not None:
+        closes = probability_positive(params, vote_dim) > 0.5
+        action[..., vote_dim] = torch.where(closes, 1.0, -1.0).to(action.dtype)
+    return action

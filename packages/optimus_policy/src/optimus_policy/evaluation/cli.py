@@ -7,7 +7,10 @@ Resets the env (the one the dataset was generated in, with the same kwargs) to t
 simulator states of the dataset's validation episodes, rolls the policy out once per
 seed, and reports the success rate with a 95% interval over seeds and the per-action
 latency. ``--expert`` also runs the TAMP expert from the same states (the paper's
-OPTIMUS-versus-TAMP comparison). Needs ``optimus-policy[sim]``.
+OPTIMUS-versus-TAMP comparison). ``--gripper-vote`` decides the gripper (the last action
+dimension of every Optimus env) by the policy's whole predicted distribution instead of
+the sampled mode (``gripper_vote_dim``, common/gmm); without it the protocol is the
+paper's. Needs ``optimus-policy[sim]``.
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ def resolve_checkpoint(path: Path) -> Path:
     )
 
 
-def load_policy(path: Path, device: str | None):
+def load_policy(path: Path, device: str | None, gripper_vote: bool = False):
     from lerobot.configs import PreTrainedConfig
     from lerobot.policies.factory import get_policy_class, make_pre_post_processors
 
@@ -50,6 +53,8 @@ def load_policy(path: Path, device: str | None):
     config = PreTrainedConfig.from_pretrained(checkpoint)
     if device is not None:
         config.device = device
+    if gripper_vote:
+        config.gripper_vote_dim = -1  # every Optimus action space ends with the gripper
     policy = get_policy_class(config.type).from_pretrained(checkpoint, config=config)
     policy.eval()
     preprocessor, postprocessor = make_pre_post_processors(
@@ -101,7 +106,9 @@ def evaluate(args: argparse.Namespace) -> dict:
     }
     summaries: list[Summary] = []
     if args.policy is not None:
-        policy, preprocessor, postprocessor, config = load_policy(args.policy, args.device)
+        policy, preprocessor, postprocessor, config = load_policy(
+            args.policy, args.device, args.gripper_vote
+        )
         env = _make_env(env_id, env_kwargs, args.videos)
         results = []
         for seed in seeds:
@@ -123,8 +130,10 @@ def evaluate(args: argparse.Namespace) -> dict:
                 )
             report["videos"] += _write_videos(results, args.out / "videos", config.type)
         env.close()
-        summaries.append(summarise(f"{config.type} ({config.preset})", results))
+        vote = ", gripper vote" if args.gripper_vote else ""
+        summaries.append(summarise(f"{config.type} ({config.preset}{vote})", results))
         report["policy"] = str(resolve_checkpoint(args.policy))
+        report["gripper_vote"] = args.gripper_vote
         report["episode_results"] = [
             {"episode": r.episode_index, "seed": r.seed, "success": r.success, "steps": r.steps}
             for r in results
@@ -165,6 +174,11 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0, help="first seed")
     parser.add_argument("--expert", action="store_true", help="also run the TAMP expert")
+    parser.add_argument(
+        "--gripper-vote",
+        action="store_true",
+        help="decide the gripper by the whole predicted distribution, not the sampled mode",
+    )
     parser.add_argument("--videos", action="store_true", help="mp4 of every first-seed episode")
     parser.add_argument("--device", default=None)
     parser.add_argument("--out", type=Path, default=Path("outputs/eval"))

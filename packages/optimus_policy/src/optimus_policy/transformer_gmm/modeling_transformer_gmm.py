@@ -52,4 +52,8 @@ class OptimusTransformerGMMPolicy(OptimusPolicy):
         output = self.transformer.rollout_step(
             self.inputs(batch), self._window, self.config.cache_rollout_tokens
         )
-        return gmm_sample(self.head(output), low_noise=self.config.low_noise_eval)[:, None]
+        return gmm_sample(
+            self.head(output),
+            low_noise=self.config.low_noise_eval,
+            vote_dim=self.config.gripper_vote_dim,
+        )[:, None]
