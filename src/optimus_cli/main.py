@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 
 
 def _quickstart(args: argparse.Namespace) -> int:
@@ -36,7 +37,7 @@ def _datagen(args: argparse.Namespace) -> int:
 def _train(args: argparse.Namespace) -> int:
     from optimus_policy.train import run
 
-    return run(args, [])
+    return run(args, args.lerobot_flags)
 
 
 def _eval(args: argparse.Namespace) -> int:
@@ -86,7 +87,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    # As with optimus-train, flags after "--" go to lerobot-train unchanged.
+    split = argv.index("--") if "--" in argv else len(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv[:split])
+    args.lerobot_flags = argv[split + 1 :]
+    if args.lerobot_flags and args.command != "train":
+        parser.error(f"only `optimus train` takes flags after --, not `optimus {args.command}`.")
     return args.handler(args)
 
 

@@ -101,7 +101,9 @@ def test_lerobot_train_runs_every_policy_type(kind, camera_dataset, tmp_path):
 
 
 def test_an_interrupted_run_resumes_from_its_last_checkpoint(state_dataset, tmp_path):
-    """``optimus-train --resume`` continues LeRobot's checkpoint (optimizer and step)."""
+    """``--resume`` continues LeRobot's checkpoint (optimizer and step); the second run goes
+    through the umbrella ``optimus train``, which must pass the flags after ``--`` on."""
+    from optimus_cli.main import main as optimus_main
     from optimus_policy.train import checkpoint_step, last_checkpoint
     from optimus_policy.train import main as train_main
 
@@ -110,6 +112,13 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(state_dataset, tmp_
     first = [*common, "--preset", "lowdim", "--steps", "2", "--num-workers", "0", "--device", "cpu"]
     assert train_main(first) == 0
     assert checkpoint_step(last_checkpoint(out)) == 2
-    assert train_main([*common, "--resume", "--", "--steps=4", "--save_freq=4"]) == 0
+    assert optimus_main(["train", *common, "--resume", "--", "--steps=4", "--save_freq=4"]) == 0
     assert checkpoint_step(last_checkpoint(out)) == 4
     assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["000002", "000004", "last"]
+
+
+def test_only_optimus_train_takes_lerobot_flags():
+    from optimus_cli.main import main as optimus_main
+
+    with pytest.raises(SystemExit):
+        optimus_main(["eval", "--dataset", "d", "--expert", "--", "--steps=4"])

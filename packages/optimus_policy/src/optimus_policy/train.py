@@ -134,13 +134,26 @@ def main(argv: list[str] | None = None) -> int:
     return run(build_parser().parse_args(own), extra)
 
 
+def _trains_lowdim_on_cpu(args: argparse.Namespace) -> bool:
+    """Whether this run (a resumed one as saved) trains the ``lowdim`` preset on the CPU."""
+    if args.resume:
+        import json
+
+        checkpoint = last_checkpoint(args.out)
+        if checkpoint is None:  # resume_command has already said why
+            return False
+        config = json.loads((checkpoint / "config.json").read_text())
+        return config.get("preset") == "lowdim" and not str(config.get("device")).startswith("cuda")
+    return args.preset == "lowdim" and (args.device or default_device()) == "cpu"
+
+
 def run(args: argparse.Namespace, extra: list[str]) -> int:
     """Run ``lerobot-train`` for parsed ``args`` plus ``extra`` LeRobot flags."""
     command = resume_command(args.out, extra) if args.resume else lerobot_train_command(args, extra)
     printable = [shlex.quote(c) for c in command]
     print("Running:", " ".join(printable), flush=True)
     env = os.environ | {"HF_HUB_OFFLINE": os.environ.get("HF_HUB_OFFLINE", "1")}
-    if not args.resume and args.preset == "lowdim" and (args.device or default_device()) == "cpu":
+    if _trains_lowdim_on_cpu(args):
         # The lowdim model's matmuls are too small to split: on two cores, one intra-op
         # thread and one loader worker trained at 14 steps/s, torch's default two threads
         # and two workers at 9 (the threads fight the workers for the cores).
