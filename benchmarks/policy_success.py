@@ -1,6 +1,7 @@
 """The policy leaderboard on Stack: the Transformer-GMM and its baselines vs the TAMP expert.
 
     uv run python benchmarks/policy_success.py [--steps 20000] [--baseline-steps N]
+        [--decay-steps N] [--gripper-vote] [--run KIND=TRAIN_OUTPUT_DIR ...]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
    generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.1, and
@@ -8,9 +9,13 @@
    (``optimus_tamp.datagen.noise``).
 2. Each policy type trained with ``lerobot-train`` (through ``optimus train``: the train
    episodes, batch 16, the paper's optimiser and schedule) for ``--steps``; runs live in
-   ``benchmarks/runs/`` and a finished run is reused.
+   ``benchmarks/runs/`` and a finished run is reused. ``--decay-steps`` shortens the
+   learning-rate decay (the paper's is 100K steps); ``--run KIND=DIR`` evaluates an
+   existing training output for that policy type instead (for example a resumed run),
+   and the report records its saved training config.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
-   from the same states.
+   from the same states. ``--gripper-vote`` adds a second row per policy, evaluated with
+   ``optimus-eval --gripper-vote``.
 
 Writes ``benchmarks/results/policy_success.{json,md,png}``. Target: the ``lowdim``
 Transformer-GMM at >= 95%.
@@ -52,10 +57,13 @@ def dataset(demos: int, preset: str, action_noise: float, rotation_noise: float 
     return root
 
 
-def train(kind: str, root: Path, preset: str, steps: int, device: str | None) -> Path:
+def train(
+    kind: str, root: Path, preset: str, steps: int, decay_steps: int | None, device: str | None
+) -> Path:
     from optimus_policy.train import main as train_main
 
-    run = (RUNS / f"{root.name}_{kind}_{preset}_{steps}").resolve()
+    decay = "" if decay_steps is None else f"_decay{decay_steps}"
+    run = (RUNS / f"{root.name}_{kind}_{preset}_{steps}{decay}").resolve()
     if (run / "checkpoints" / "last" / "pretrained_model" / "model.safetensors").exists():
         return run
     command = [
@@ -76,13 +84,21 @@ def train(kind: str, root: Path, preset: str, steps: int, device: str | None) ->
     ]
     if device:
         command += ["--device", device]
+    if decay_steps is not None:
+        command += ["--decay-steps", str(decay_steps)]
     if train_main(command) != 0:
         raise RuntimeError(f"Training {kind} failed; see its log above.")
     return run
 
 
 def evaluate(
-    run: Path | None, root: Path, episodes: int, seeds: int, expert: bool, device: str | None
+    run: Path | None,
+    root: Path,
+    episodes: int,
+    seeds: int,
+    expert: bool,
+    device: str | None,
+    gripper_vote: bool = False,
 ):
     from optimus_policy.evaluation.cli import build_parser, evaluate
 
@@ -90,7 +106,34 @@ def evaluate(
     argv += ["--policy", str(run)] if run else []
     argv += ["--expert"] if expert else []
     argv += ["--device", device] if device else []
+    argv += ["--gripper-vote"] if gripper_vote else []
     return evaluate(build_parser().parse_args(argv))["summaries"]
+
+
+def training_record(run: Path) -> dict:
+    """What the run's last checkpoint says about its training: steps, batch, schedule."""
+    from optimus_policy.train import checkpoint_step, last_checkpoint
+
+    checkpoint = last_checkpoint(run)
+    if checkpoint is None:
+        raise FileNotFoundError(f"{run} has no checkpoints/last to evaluate.")
+    config = json.loads((checkpoint / "train_config.json").read_text())
+    return {
+        "run": str(run),
+        "steps": checkpoint_step(checkpoint),
+        "batch_size": config["batch_size"],
+        "scheduler": config["scheduler"],
+    }
+
+
+def parse_runs(pairs: list[str]) -> dict[str, Path]:
+    runs = {}
+    for pair in pairs:
+        kind, _, path = pair.partition("=")
+        if kind not in POLICIES or not path:
+            raise SystemExit(f"--run takes KIND=DIR with KIND one of {POLICIES}, got {pair!r}.")
+        runs[kind] = Path(path).resolve()
+    return runs
 
 
 def plot(summaries: list[dict], path: Path) -> None:
@@ -132,7 +175,12 @@ def main() -> int:
     )
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument(
+        "--decay-steps", type=int, default=None, help="learning-rate decay (default 100K)"
+    )
     parser.add_argument("--policies", nargs="+", default=list(POLICIES))
+    parser.add_argument("--run", nargs="*", default=[], help="KIND=DIR: evaluate, don't train")
+    parser.add_argument("--gripper-vote", action="store_true", help="also evaluate with it")
     parser.add_argument("--device", default=None)
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
@@ -140,10 +188,17 @@ def main() -> int:
     root = dataset(args.demos, args.preset, args.action_noise, args.action_noise_rotation)
     summaries = []
     baseline_steps = args.baseline_steps or args.steps
-    steps = {k: args.steps if k == POLICIES[0] else baseline_steps for k in args.policies}
+    given = parse_runs(args.run)
+    training = {}
     for kind in args.policies:
-        run = train(kind, root, args.preset, steps[kind], args.device)
+        steps = args.steps if kind == POLICIES[0] else baseline_steps
+        run = given.get(kind) or train(
+            kind, root, args.preset, steps, args.decay_steps, args.device
+        )
+        training[kind] = training_record(run)
         summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device)
+        if args.gripper_vote:
+            summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device, True)
     summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
     from optimus_policy.evaluation.report import Summary, markdown
 
@@ -156,7 +211,7 @@ def main() -> int:
         "preset": args.preset,
         "action_noise": args.action_noise,
         "action_noise_rotation": args.action_noise_rotation,
-        "steps": steps,
+        "training": training,
         "episodes": args.episodes,
         "seeds": args.seeds,
         "summaries": summaries,
@@ -167,7 +222,13 @@ def main() -> int:
         f"# Policies on Optimus/Stack-v0 ({args.demos} TAMP demos with action noise "
         f"{args.action_noise:g} (rotation {args.action_noise_rotation}), preset {args.preset}, "
         f"{args.episodes} held-out problems x {args.seeds} seeds)\n\n"
-        f"Training steps (batch 16): {', '.join(f'{k} {v}' for k, v in steps.items())}\n\n"
+        "Training: "
+        + "; ".join(
+            f"{k} {t['steps']} steps at batch {t['batch_size']}, learning rate decayed over "
+            f"{t['scheduler']['decay_steps']} steps"
+            for k, t in training.items()
+        )
+        + "\n\n"
     )
     (args.out / "policy_success.md").write_text(header + table + "\n")
     plot(summaries, args.out / "policy_success.png")

@@ -11,6 +11,7 @@ from optimus_policy.bc_rnn.configuration_bc_rnn import OptimusBCRNNConfig
 from optimus_policy.bc_rnn.modeling_bc_rnn import OptimusBCRNNPolicy
 from optimus_policy.bet.configuration_bet import OptimusBeTConfig
 from optimus_policy.bet.modeling_bet import OptimusBeTPolicy
+from optimus_policy.common.gmm import GMMParams
 from optimus_policy.transformer_gmm.configuration_transformer_gmm import OptimusTransformerGMMConfig
 from optimus_policy.transformer_gmm.modeling_transformer_gmm import OptimusTransformerGMMPolicy
 
@@ -42,6 +43,16 @@ def make_policy(kind: str = "optimus_transformer_gmm", cameras: int = 2, **overr
         **overrides,
     )
     return policy_class(config)
+
+
+def random_gmm_params(batch: int = 6, modes: int = 5, seed: int = 0) -> GMMParams:
+    """A mixture with spread-out means and scales, as a trained head might give."""
+    generator = torch.Generator().manual_seed(seed)
+    return GMMParams(
+        means=torch.rand(batch, modes, ACTION_DIM, generator=generator) * 2 - 1,
+        scales=torch.rand(batch, modes, ACTION_DIM, generator=generator) + 0.05,
+        logits=torch.randn(batch, modes, generator=generator),
+    )
 
 
 def training_batch(policy, batch_size: int = 4, seed: int = 0) -> dict[str, torch.Tensor]:

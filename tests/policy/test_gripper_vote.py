@@ -6,16 +6,11 @@ from torch import distributions as D
 
 from optimus_policy.common.gmm import GMMParams, gmm_sample, probability_positive
 
-from .conftest import POLICIES, make_policy, training_batch
+from .conftest import POLICIES, make_policy, random_gmm_params, training_batch
 
 
 def test_probability_positive_matches_torch_distributions():
-    generator = torch.Generator().manual_seed(0)
-    params = GMMParams(
-        means=torch.rand(6, 5, 7, generator=generator) * 2 - 1,
-        scales=torch.rand(6, 5, 7, generator=generator) + 0.05,
-        logits=torch.randn(6, 5, generator=generator),
-    )
+    params = random_gmm_params()
     weights = params.logits.softmax(-1)
     above_zero = 1 - D.Normal(params.means[..., -1], params.scales[..., -1]).cdf(torch.zeros(()))
     reference = (weights * above_zero).sum(-1)

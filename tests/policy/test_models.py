@@ -6,7 +6,7 @@ from torch import distributions as D
 
 from optimus_policy.common.gmm import GMMParams, gmm_log_prob, gmm_sample
 
-from .conftest import POLICIES, make_policy, training_batch
+from .conftest import POLICIES, make_policy, random_gmm_params, training_batch
 
 
 @pytest.mark.parametrize(
@@ -31,13 +31,8 @@ def test_unknown_preset_and_missing_inputs_fail_clearly():
 
 
 def test_gmm_log_prob_matches_torch_distributions():
-    generator = torch.Generator().manual_seed(0)
-    params = GMMParams(
-        means=torch.rand(6, 5, 7, generator=generator) * 2 - 1,
-        scales=torch.rand(6, 5, 7, generator=generator) + 0.05,
-        logits=torch.randn(6, 5, generator=generator),
-    )
-    actions = torch.rand(6, 7, generator=generator) * 2 - 1
+    params = random_gmm_params()
+    actions = torch.rand(6, 7, generator=torch.Generator().manual_seed(1)) * 2 - 1
     reference = D.MixtureSameFamily(
         D.Categorical(logits=params.logits), D.Independent(D.Normal(params.means, params.scales), 1)
     ).log_prob(actions)
