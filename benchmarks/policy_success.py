@@ -144,8 +144,9 @@ def plot(summaries: list[dict], path: Path) -> None:
 
     names = [s["name"] for s in summaries]
     means = [100 * s["success_mean"] for s in summaries]
-    low = [100 * (s["success_mean"] - s["success_ci95"][0]) for s in summaries]
-    high = [100 * (s["success_ci95"][1] - s["success_mean"]) for s in summaries]
+    intervals = [s["success_ci95"] or (s["success_mean"],) * 2 for s in summaries]
+    low = [100 * (s["success_mean"] - ci[0]) for s, ci in zip(summaries, intervals, strict=True)]
+    high = [100 * (ci[1] - s["success_mean"]) for s, ci in zip(summaries, intervals, strict=True)]
     figure, axis = plt.subplots(figsize=(8, 3.5))
     axis.bar(names, means, yerr=[low, high], capsize=4, color="#4477aa")
     axis.axhline(100 * TARGET, color="k", linestyle="--", linewidth=1, label="target 95%")
@@ -203,7 +204,10 @@ def main() -> int:
     from optimus_policy.evaluation.report import Summary, markdown
 
     table = markdown(
-        [Summary(**{**s, "success_ci95": tuple(s["success_ci95"])}) for s in summaries]
+        [
+            Summary(**{**s, "success_ci95": s["success_ci95"] and tuple(s["success_ci95"])})
+            for s in summaries
+        ]
     )
     report = {
         "dataset": str(root),

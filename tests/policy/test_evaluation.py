@@ -80,3 +80,24 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, tmp_path):
     report = json.loads((voted / "eval.json").read_text())
     assert report["gripper_vote"] is True
     assert report["summaries"][0]["name"] == "optimus_transformer_gmm (lowdim, gripper vote)"
+
+
+def test_the_interval_over_seeds_needs_two_seeds():
+    from optimus_policy.evaluation.report import markdown, summarise
+    from optimus_policy.evaluation.rollout import EpisodeResult
+
+    def results(seeds, successes):
+        return [
+            EpisodeResult(i, seed, ok, 100, [0.001])
+            for seed, row in zip(seeds, successes, strict=True)
+            for i, ok in enumerate(row)
+        ]
+
+    single = summarise("one", results([0], [[True, False]]))
+    assert single.success_mean == 0.5 and single.success_ci95 is None
+    assert "n/a (one seed)" in markdown([single])
+    rows = [[i < hits for i in range(10)] for hits in (6, 7, 8)]
+    three = summarise("three", results([0, 1, 2], rows))
+    # mean 0.7, sample std 0.1, t(0.975, 2) = 4.303: 0.7 -+ 4.303 * 0.1 / sqrt(3)
+    assert three.success_mean == pytest.approx(0.7)
+    assert three.success_ci95 == pytest.approx((0.4516, 0.9484), abs=1e-4)

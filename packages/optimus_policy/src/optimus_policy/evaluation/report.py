@@ -17,7 +17,8 @@ class Summary:
     seeds: list[int]
     success_per_seed: list[float]
     success_mean: float
-    success_ci95: tuple[float, float]
+    # None with a single seed: an interval over seeds needs at least two.
+    success_ci95: tuple[float, float] | None
     latency_median_ms: float
     latency_p90_ms: float
     mean_steps_successful: float | None
@@ -27,12 +28,12 @@ def summarise(name: str, results: list[EpisodeResult]) -> Summary:
     seeds = sorted({r.seed for r in results})
     rates = [float(np.mean([r.success for r in results if r.seed == s])) for s in seeds]
     mean = float(np.mean(rates))
+    interval = None
     if len(rates) > 1:
         half = float(
             stats.t.ppf(0.975, len(rates) - 1) * np.std(rates, ddof=1) / np.sqrt(len(rates))
         )
-    else:
-        half = float("nan")
+        interval = (max(0.0, mean - half), min(1.0, mean + half))
     latencies = np.array([t for r in results for t in r.action_latencies_s]) * 1e3
     successful = [r.steps for r in results if r.success]
     return Summary(
@@ -41,7 +42,7 @@ def summarise(name: str, results: list[EpisodeResult]) -> Summary:
         seeds=seeds,
         success_per_seed=rates,
         success_mean=mean,
-        success_ci95=(max(0.0, mean - half), min(1.0, mean + half)),
+        success_ci95=interval,
         latency_median_ms=float(np.median(latencies)) if latencies.size else float("nan"),
         latency_p90_ms=float(np.percentile(latencies, 90)) if latencies.size else float("nan"),
         mean_steps_successful=float(np.mean(successful)) if successful else None,
@@ -55,11 +56,15 @@ def markdown(summaries: list[Summary]) -> str:
         "|---|---:|---|---|---|---:|",
     ]
     for s in summaries:
-        low, high = s.success_ci95
+        interval = (
+            "n/a (one seed)"
+            if s.success_ci95 is None
+            else f"[{100 * s.success_ci95[0]:.1f}, {100 * s.success_ci95[1]:.1f}]"
+        )
         per_seed = ", ".join(f"{100 * r:.0f}%" for r in s.success_per_seed)
         steps = f"{s.mean_steps_successful:.0f}" if s.mean_steps_successful else "-"
         lines.append(
-            f"| {s.name} | {100 * s.success_mean:.1f}% | [{100 * low:.1f}, {100 * high:.1f}] | "
+            f"| {s.name} | {100 * s.success_mean:.1f}% | {interval} | "
             f"{per_seed} | {s.latency_median_ms:.2f} / {s.latency_p90_ms:.2f} ms | {steps} |"
         )
     return "\n".join(lines)
