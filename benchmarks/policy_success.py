@@ -147,7 +147,7 @@ def plot(summaries: list[dict], path: Path) -> None:
     intervals = [s["success_ci95"] or (s["success_mean"],) * 2 for s in summaries]
     low = [100 * (s["success_mean"] - ci[0]) for s, ci in zip(summaries, intervals, strict=True)]
     high = [100 * (ci[1] - s["success_mean"]) for s, ci in zip(summaries, intervals, strict=True)]
-    figure, axis = plt.subplots(figsize=(8, 3.5))
+    figure, axis = plt.subplots(figsize=(10, 4.5))
     axis.bar(names, means, yerr=[low, high], capsize=4, color="#4477aa")
     axis.axhline(100 * TARGET, color="k", linestyle="--", linewidth=1, label="target 95%")
     axis.set(
@@ -155,8 +155,8 @@ def plot(summaries: list[dict], path: Path) -> None:
         ylim=(0, 105),
         title="Optimus/Stack-v0, 50 held-out problems x 3 seeds",
     )
-    axis.legend(loc="lower right")
-    plt.xticks(rotation=15, ha="right")
+    axis.legend(loc="upper left")
+    plt.xticks(rotation=25, ha="right", fontsize=8)
     figure.tight_layout()
     figure.savefig(path, dpi=120)
     plt.close(figure)
@@ -200,6 +200,7 @@ def main() -> int:
         summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device)
         if args.gripper_vote:
             summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device, True)
+        print(json.dumps(summaries, indent=1), flush=True)  # so far, in case a later one fails
     summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
     from optimus_policy.evaluation.report import Summary, markdown
 
