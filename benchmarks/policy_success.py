@@ -190,6 +190,8 @@ def main() -> int:
     summaries = []
     baseline_steps = args.baseline_steps or args.steps
     given = parse_runs(args.run)
+    if unused := sorted(set(given) - set(args.policies)):
+        raise SystemExit(f"--run names {unused}, which --policies leaves out; add them there.")
     training = {}
     for kind in args.policies:
         steps = args.steps if kind == POLICIES[0] else baseline_steps
