@@ -2,7 +2,7 @@
 
 Importing this package registers the policy types with LeRobot (``lerobot-train
 --policy.discover_packages_path=optimus_policy --policy.type=optimus_transformer_gmm``)
-and the ``optimus_linear_decay`` scheduler:
+the ``optimus_linear_decay`` scheduler and the fused ``optimus_adamw`` optimiser:
 
 - ``optimus_transformer_gmm``: the paper's model (:mod:`optimus_policy.transformer_gmm`);
 - ``optimus_bc_mlp``, ``optimus_bc_rnn``, ``optimus_bet``: the baselines.

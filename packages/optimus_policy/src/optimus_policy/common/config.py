@@ -17,7 +17,8 @@ two ResNet-18 trunks.
 
 Training defaults follow the paper's training table and the OPTIMUS code: AdamW at 1e-4,
 betas (0.9, 0.99), weight decay 0.01, linear decay to 1e-5 over 100K steps then constant,
-gradient clipping at 1.0, and bf16 autocast on CUDA.
+gradient clipping at 1.0, and bf16 autocast on CUDA. The optimiser is PyTorch's fused
+AdamW (``optimus_adamw``, :mod:`optimus_policy.common.optimizer`), the same update faster.
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ from dataclasses import dataclass, field
 
 from lerobot.configs import NormalizationMode, PreTrainedConfig
 from lerobot.configs.types import FeatureType
-from lerobot.optim import AdamWConfig
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 
+from optimus_policy.common.optimizer import FusedAdamWConfig
 from optimus_policy.common.schedule import LinearDecaySchedulerConfig
 
 
@@ -167,8 +168,8 @@ class OptimusPolicyConfig(PreTrainedConfig):
                 raise ValueError(f"{key} is not a flat state vector ({feature}).")
 
     # --- LeRobot training presets -------------------------------------------------------
-    def get_optimizer_preset(self) -> AdamWConfig:
-        return AdamWConfig(
+    def get_optimizer_preset(self) -> FusedAdamWConfig:
+        return FusedAdamWConfig(
             lr=self.optimizer_lr,
             betas=self.optimizer_betas,
             weight_decay=self.optimizer_weight_decay,
