@@ -1,7 +1,8 @@
 """The policy leaderboard on Stack: the Transformer-GMM and its baselines vs the TAMP expert.
 
     uv run python benchmarks/policy_success.py [--steps 20000] [--baseline-steps N]
-        [--decay-steps N] [--gripper-vote] [--run KIND=TRAIN_OUTPUT_DIR ...]
+        [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote]
+        [--run KIND=TRAIN_OUTPUT_DIR ...]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
    generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.1, and
@@ -10,7 +11,8 @@
 2. Each policy type trained with ``lerobot-train`` (through ``optimus train``: the train
    episodes, batch 16, the paper's optimiser and schedule) for ``--steps``; runs live in
    ``benchmarks/runs/`` and a finished run is reused. ``--decay-steps`` shortens the
-   learning-rate decay (the paper's is 100K steps); ``--run KIND=DIR`` evaluates an
+   learning-rate decay (the paper's is 100K steps), ``--batch-size`` and ``--lr`` (the
+   peak; it decays to a tenth, as the paper's) change the rest; ``--run KIND=DIR`` evaluates an
    existing training output for that policy type instead (for example a resumed run),
    and the report records its saved training config.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
@@ -26,9 +28,29 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 HERE = Path(__file__).parent
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """How the benchmark trains: the paper's batch and learning rate unless overridden."""
+
+    batch_size: int = 16
+    lr: float | None = None  # None: the policy's default, 1e-4
+    decay_steps: int | None = None  # None: the policy's default, 100K
+
+    @property
+    def suffix(self) -> str:
+        """Run-name suffix; empty for the paper's schedule, so old runs are found again."""
+        parts = [] if self.batch_size == 16 else [f"b{self.batch_size}"]
+        parts += [] if self.lr is None else [f"lr{self.lr:g}"]
+        parts += [] if self.decay_steps is None else [f"decay{self.decay_steps}"]
+        return "".join(f"_{p}" for p in parts)
+
+
 RESULTS, DATA, RUNS = HERE / "results", HERE / "data", HERE / "runs"
 POLICIES = ("optimus_transformer_gmm", "optimus_bc_mlp", "optimus_bc_rnn", "optimus_bet")
 TARGET = 0.95
@@ -58,12 +80,16 @@ def dataset(demos: int, preset: str, action_noise: float, rotation_noise: float 
 
 
 def train(
-    kind: str, root: Path, preset: str, steps: int, decay_steps: int | None, device: str | None
+    kind: str,
+    root: Path,
+    preset: str,
+    steps: int,
+    schedule: Schedule,
+    device: str | None,
 ) -> Path:
     from optimus_policy.train import main as train_main
 
-    decay = "" if decay_steps is None else f"_decay{decay_steps}"
-    run = (RUNS / f"{root.name}_{kind}_{preset}_{steps}{decay}").resolve()
+    run = (RUNS / f"{root.name}_{kind}_{preset}_{steps}{schedule.suffix}").resolve()
     if (run / "checkpoints" / "last" / "pretrained_model" / "model.safetensors").exists():
         return run
     command = [
@@ -84,8 +110,11 @@ def train(
     ]
     if device:
         command += ["--device", device]
-    if decay_steps is not None:
-        command += ["--decay-steps", str(decay_steps)]
+    command += ["--batch-size", str(schedule.batch_size)]
+    if schedule.decay_steps is not None:
+        command += ["--decay-steps", str(schedule.decay_steps)]
+    if schedule.lr is not None:
+        command += ["--lr", str(schedule.lr)]
     if train_main(command) != 0:
         raise RuntimeError(f"Training {kind} failed; see its log above.")
     return run
@@ -122,6 +151,7 @@ def training_record(run: Path) -> dict:
         "run": str(run),
         "steps": checkpoint_step(checkpoint),
         "batch_size": config["batch_size"],
+        "lr": config["optimizer"]["lr"],
         "scheduler": config["scheduler"],
     }
 
@@ -179,6 +209,8 @@ def main() -> int:
     parser.add_argument(
         "--decay-steps", type=int, default=None, help="learning-rate decay (default 100K)"
     )
+    parser.add_argument("--batch-size", type=int, default=16, help="the paper's is 16")
+    parser.add_argument("--lr", type=float, default=None, help="peak learning rate (1e-4)")
     parser.add_argument("--policies", nargs="+", default=list(POLICIES))
     parser.add_argument("--run", nargs="*", default=[], help="KIND=DIR: evaluate, don't train")
     parser.add_argument("--gripper-vote", action="store_true", help="also evaluate with it")
@@ -195,9 +227,8 @@ def main() -> int:
     training = {}
     for kind in args.policies:
         steps = args.steps if kind == POLICIES[0] else baseline_steps
-        run = given.get(kind) or train(
-            kind, root, args.preset, steps, args.decay_steps, args.device
-        )
+        schedule = Schedule(args.batch_size, args.lr, args.decay_steps)
+        run = given.get(kind) or train(kind, root, args.preset, steps, schedule, args.device)
         training[kind] = training_record(run)
         summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device)
         if args.gripper_vote:
@@ -231,8 +262,8 @@ def main() -> int:
         f"{args.episodes} held-out problems x {args.seeds} seeds)\n\n"
         "Training: "
         + "; ".join(
-            f"{k} {t['steps']} steps at batch {t['batch_size']}, learning rate decayed over "
-            f"{t['scheduler']['decay_steps']} steps"
+            f"{k} {t['steps']} steps at batch {t['batch_size']}, learning rate {t['lr']:g} "
+            f"decayed over {t['scheduler']['decay_steps']} steps"
             for k, t in training.items()
         )
         + "\n\n"

@@ -110,8 +110,12 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(state_dataset, tmp_
     out = tmp_path / "run"
     common = ["--dataset", str(state_dataset), "--repo-id", "test/synthetic", "--out", str(out)]
     first = [*common, "--preset", "lowdim", "--steps", "2", "--num-workers", "0", "--device", "cpu"]
-    assert train_main(first) == 0
+    assert train_main([*first, "--lr", "3e-4"]) == 0
     assert checkpoint_step(last_checkpoint(out)) == 2
+    saved = json.loads((last_checkpoint(out) / "train_config.json").read_text())
+    assert saved["optimizer"]["type"] == "optimus_adamw" and saved["optimizer"]["fused"]
+    assert saved["optimizer"]["lr"] == pytest.approx(3e-4)
+    assert saved["policy"]["optimizer_final_lr"] == pytest.approx(3e-5)
     assert optimus_main(["train", *common, "--resume", "--", "--steps=4", "--save_freq=4"]) == 0
     assert checkpoint_step(last_checkpoint(out)) == 4
     assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["000002", "000004", "last"]
@@ -122,3 +126,11 @@ def test_only_optimus_train_takes_lerobot_flags():
 
     with pytest.raises(SystemExit):
         optimus_main(["eval", "--dataset", "d", "--expert", "--", "--steps=4"])
+
+
+@pytest.mark.parametrize("lr", ["0", "-1e-4", "nan", "inf"])
+def test_a_learning_rate_must_be_positive(lr):
+    from optimus_policy.train import build_parser
+
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["--dataset", "d", "--out", "o", "--lr", lr])

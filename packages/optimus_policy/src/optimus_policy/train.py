@@ -24,6 +24,7 @@ from optimus_policy import POLICY_TYPES
 from optimus_policy.splits import episode_splits
 
 PAPER_BATCH_SIZE = 16
+PAPER_FINAL_LR_RATIO = 0.1  # 1e-4 decays to 1e-5
 
 
 def default_device() -> str:
@@ -61,6 +62,9 @@ def lerobot_train_command(args: argparse.Namespace, extra: list[str]) -> list[st
     ]
     if args.decay_steps is not None:
         command.append(f"--policy.optimizer_decay_steps={args.decay_steps}")
+    if args.lr is not None:
+        final_lr = args.lr * PAPER_FINAL_LR_RATIO
+        command += [f"--policy.optimizer_lr={args.lr}", f"--policy.optimizer_final_lr={final_lr}"]
     return command + extra
 
 
@@ -97,6 +101,13 @@ def resume_command(out: Path, extra: list[str]) -> list[str]:
     ]
 
 
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text}")
+    return value
+
+
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     parser = parser or argparse.ArgumentParser(
         prog="optimus-train", description=__doc__.splitlines()[0]
@@ -112,6 +123,12 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         type=int,
         default=None,
         help="learning-rate decay length (default: the policy's, 100K)",
+    )
+    parser.add_argument(
+        "--lr",
+        type=_positive_float,
+        default=None,
+        help="peak learning rate, decayed to a tenth of it as the paper's (default: 1e-4)",
     )
     parser.add_argument("--device", default=None, help="cuda or cpu (default: cuda if present)")
     parser.add_argument("--num-workers", type=int, default=min(2, os.cpu_count() or 1))
