@@ -15,7 +15,6 @@ from optimus_envs.control.ee_delta_pose import EEDeltaPoseController
 from optimus_envs.control.gripper import GripperRamp
 from optimus_envs.control.joint_delta_position import JointDeltaPositionController
 from optimus_envs.control.joint_servo import JointTargetInterpolator
-from optimus_envs.object_state import object_state, object_state_bounds
 from optimus_envs.rendering import CameraRenderer
 from optimus_envs.robot import panda
 from optimus_envs.scene.builder import (
@@ -52,6 +51,7 @@ NUM_SUBSTEPS = round(1.0 / (CONTROL_HZ * PHYSICS_DT))  # 25
 # Physics steps at reset so objects placed at rest height settle into contact.
 SETTLE_STEPS = 50
 AGENT_POS_DIM = 9
+POSE_DIM = 7
 ROOM_HALF_SIZE = 10.0  # m; bounds object positions in environment_state
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 MAX_CACHED_MODELS = 16
@@ -247,8 +247,11 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
                 }
             )
         if self._has_state:
-            low, high = object_state_bounds(len(self.task.objects), ROOM_HALF_SIZE)
-            entries["environment_state"] = spaces.Box(low, high, low.shape, np.float64)
+            pose_low = np.array([-ROOM_HALF_SIZE] * 3 + [-1.0] * 4)
+            count = len(self.task.objects)
+            entries["environment_state"] = spaces.Box(
+                np.tile(pose_low, count), np.tile(-pose_low, count), (POSE_DIM * count,), np.float64
+            )
         return spaces.Dict(entries)
 
     # --- Gymnasium API ----------------------------------------------------------------
@@ -373,12 +376,12 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         ).astype(np.float32)
 
     def environment_state(self) -> np.ndarray:
-        """Object poses in ``task.objects`` order, then their offsets from the TCP and from
-        each other; :mod:`optimus_envs.object_state` documents the layout."""
-        bodies = list(self.index.object_bodies)
-        return object_state(
-            self.data.xpos[bodies], self.data.xquat[bodies], self.data.xpos[self.index.tcp_body]
-        )
+        """Per object in ``task.objects`` order: position (3) and quaternion wxyz (4)."""
+        poses = [
+            np.concatenate([self.data.xpos[body], self.data.xquat[body]])
+            for body in self.index.object_bodies
+        ]
+        return np.concatenate(poses).astype(np.float64)
 
     def is_success(self) -> bool:
         return goal_reached(self.model, self.data, self.index, self._goal)

@@ -20,11 +20,9 @@ _SHARED_SECTIONS = """
     ``obs_type="pixels_agent_pos"`` (default): ``{"pixels": {camera: uint8 (H, W, 3)},
     "agent_pos": float32 (9,)}`` (TCP position, TCP quaternion w x y z, two finger
     positions). ``obs_type="state"``: ``{"agent_pos", "environment_state"}`` where
-    ``environment_state`` is float64 ``(10 n + 3 n (n - 1) / 2,)`` for ``n`` objects: per
-    object in the documented order, the object frame's position (3; its origin is the
-    centre of the mesh's footprint at its lowest point when upright) and quaternion w x y
-    z (4); then each object's position minus the TCP's (3); then ``p_j - p_i`` for each
-    pair ``i < j`` (3) (:mod:`optimus_envs.object_state`).
+    ``environment_state`` is float64 ``(7 * n_objects,)``: per object in the documented
+    order, the object frame's position (3; its origin is the centre of the mesh's
+    footprint at its lowest point when upright) and quaternion w x y z (4).
     ``obs_type="pixels_agent_pos_state"``: all three. Default cameras: ``front_wide`` (the
     ``front`` view widened to take in every platform and bin, as the paper picks a view
     per task) and ``wrist``; ``front``, ``left_shoulder``, ``right_shoulder`` and

@@ -25,11 +25,8 @@ _SHARED_SECTIONS = """
     "agent_pos": float32 (9,)}``. ``agent_pos`` is the TCP position (3, m, world frame),
     TCP quaternion (4, w x y z) and the two finger positions (2, m, 0 closed, 0.04 open).
     ``obs_type="state"``: ``{"agent_pos", "environment_state"}`` where
-    ``environment_state`` is float64 ``(10 n + 3 n (n - 1) / 2,)`` for ``n`` blocks (23 for
-    two): for ``cube_0, cube_1, ...`` in order, position (3) then quaternion w x y z (4);
-    then each block's position minus the TCP's (3); then ``cube_j - cube_i`` for each pair
-    ``i < j`` (3), as robosuite's ``gripper_to_cubeA`` and ``cubeA_to_cubeB``
-    (:mod:`optimus_envs.object_state`). ``obs_type="pixels_agent_pos_state"``: all
+    ``environment_state`` is float64 ``(7 * n_blocks,)``: for ``cube_0, cube_1, ...`` in order,
+    position (3) then quaternion w x y z (4). ``obs_type="pixels_agent_pos_state"``: all
     three keys. Cameras: ``front``, ``front_wide``, ``wrist``, ``left_shoulder``,
     ``right_shoulder``, ``overview``.
 

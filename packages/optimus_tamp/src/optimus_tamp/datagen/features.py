@@ -13,8 +13,6 @@ from typing import Any
 
 import gymnasium as gym
 
-from optimus_envs.object_state import object_state_names
-
 AGENT_POS_NAMES = [
     "eef_x",
     "eef_y",
@@ -49,7 +47,8 @@ def lerobot_features(env: gym.Env) -> dict[str, dict[str, Any]]:
         }
         for camera in cameras
     }
-    state_names = object_state_names([o.name for o in base.task.objects])
+    objects = [o.name for o in base.task.objects]
+    state_names = [f"{o}_{c}" for o in objects for c in ("x", "y", "z", "qw", "qx", "qy", "qz")]
     action_names = EE_ACTION_NAMES if base.control_mode == "ee_delta_pose" else JOINT_ACTION_NAMES
     features |= {
         "observation.state": {"dtype": "float32", "shape": (9,), "names": AGENT_POS_NAMES},
