@@ -101,3 +101,28 @@ def test_the_interval_over_seeds_needs_two_seeds():
     # mean 0.7, sample std 0.1, t(0.975, 2) = 4.303: 0.7 -+ 4.303 * 0.1 / sqrt(3)
     assert three.success_mean == pytest.approx(0.7)
     assert three.success_ci95 == pytest.approx((0.4516, 0.9484), abs=1e-4)
+
+
+def test_a_checkpoint_that_does_not_fit_the_env_fails_before_rolling_out():
+    import gymnasium as gym
+    from lerobot.configs.types import FeatureType, PolicyFeature
+
+    from optimus_policy.evaluation.compatibility import check_policy_fits_env
+
+    env = gym.make("Optimus/Stack-v0", obs_type="state")
+    space = env.observation_space
+    env.close()
+    fits = {
+        "observation.state": PolicyFeature(type=FeatureType.STATE, shape=(9,)),
+        "observation.environment_state": PolicyFeature(type=FeatureType.ENV, shape=(14,)),
+    }
+    check_policy_fits_env(fits, space, "Optimus/Stack-v0")
+    # A policy trained on a three-block task: 7 numbers per block.
+    three = dict(fits, **{"observation.environment_state": PolicyFeature(FeatureType.ENV, (21,))})
+    with pytest.raises(ValueError, match=r"shape \(21,\) in the checkpoint but \(14,\)"):
+        check_policy_fits_env(three, space, "Optimus/Stack-v0")
+    wrist = dict(
+        fits, **{"observation.images.wrist": PolicyFeature(FeatureType.VISUAL, (3, 84, 84))}
+    )
+    with pytest.raises(ValueError, match=r"observation\.images\.wrist is not observed"):
+        check_policy_fits_env(wrist, space, "Optimus/Stack-v0")

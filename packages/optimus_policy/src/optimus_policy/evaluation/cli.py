@@ -23,6 +23,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from optimus_policy.evaluation.compatibility import check_policy_fits_env
 from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
 from optimus_policy.evaluation.report import Summary, markdown, summarise
 from optimus_policy.evaluation.rollout import EpisodeResult, run_expert_episode, run_policy_episode
@@ -110,6 +111,7 @@ def evaluate(args: argparse.Namespace) -> dict:
             args.policy, args.device, args.gripper_vote
         )
         env = _make_env(env_id, env_kwargs, args.videos)
+        check_policy_fits_env(config.input_features, env.observation_space, env_id)
         results = []
         for seed in seeds:
             for problem in tqdm(
