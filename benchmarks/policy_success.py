@@ -32,6 +32,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 HERE = Path(__file__).parent
+RESULTS, DATA, RUNS = HERE / "results", HERE / "data", HERE / "runs"
+POLICIES = ("optimus_transformer_gmm", "optimus_bc_mlp", "optimus_bc_rnn", "optimus_bet")
+TARGET = 0.95
 
 
 @dataclass(frozen=True)
@@ -49,11 +52,6 @@ class Schedule:
         parts += [] if self.lr is None else [f"lr{self.lr:g}"]
         parts += [] if self.decay_steps is None else [f"decay{self.decay_steps}"]
         return "".join(f"_{p}" for p in parts)
-
-
-RESULTS, DATA, RUNS = HERE / "results", HERE / "data", HERE / "runs"
-POLICIES = ("optimus_transformer_gmm", "optimus_bc_mlp", "optimus_bc_rnn", "optimus_bet")
-TARGET = 0.95
 
 
 def dataset(demos: int, preset: str, action_noise: float, rotation_noise: float | None) -> Path:
@@ -225,9 +223,9 @@ def main() -> int:
     if unused := sorted(set(given) - set(args.policies)):
         raise SystemExit(f"--run names {unused}, which --policies leaves out; add them there.")
     training = {}
+    schedule = Schedule(args.batch_size, args.lr, args.decay_steps)
     for kind in args.policies:
         steps = args.steps if kind == POLICIES[0] else baseline_steps
-        schedule = Schedule(args.batch_size, args.lr, args.decay_steps)
         run = given.get(kind) or train(kind, root, args.preset, steps, schedule, args.device)
         training[kind] = training_record(run)
         summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device)
