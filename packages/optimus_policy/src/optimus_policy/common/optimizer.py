@@ -1,9 +1,9 @@
-"""LeRobot's AdamW with PyTorch's fused kernel: the same update, a third of the time on CPU.
+"""LeRobot's AdamW with PyTorch's fused kernel: the same update, faster on CPU.
 
 LeRobot's ``adamw`` builds ``torch.optim.AdamW`` with PyTorch's default implementation,
-which on CPU is a Python loop over the parameter tensors: 31 ms a step for the ``lowdim``
-Transformer-GMM's 85 tensors here, a fifth of a lowdim training step, against 11 ms fused
-(measured on this 2-core machine). Registered as ``--optimizer.type=optimus_adamw``;
+which on CPU is a Python loop over the parameter tensors (85 for the ``lowdim``
+Transformer-GMM), a sizeable share of a small model's training step; the fused kernel
+does the same update in one pass. Registered as ``--optimizer.type=optimus_adamw``;
 ``fused=False`` gives LeRobot's behaviour back.
 """
 
