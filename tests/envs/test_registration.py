@@ -2,7 +2,7 @@ import gymnasium as gym
 import pytest
 
 import optimus_envs
-from optimus_envs.registration import REGISTRATIONS
+from optimus_envs.registration import EPISODE_LIMIT_FACTOR, REGISTRATIONS
 
 
 def test_all_paper_stack_ids_are_registered():
@@ -22,6 +22,16 @@ def test_episode_limits_grow_with_task_length():
     limits = {r.name: r.max_episode_steps for r in REGISTRATIONS}
     assert limits["Stack"] < limits["StackThree"] < limits["StackFour"] < limits["StackFive"]
     assert gym.spec("Optimus/Stack-v0").max_episode_steps == limits["Stack"]
+
+
+def test_episode_limits_leave_room_for_a_retry():
+    # Stack's longest expert demo is 119 steps: 3x that, rounded up to 10.
+    assert gym.spec("Optimus/Stack-v0").max_episode_steps == 360
+    for registration in REGISTRATIONS:
+        limit = gym.spec(registration.env_id).max_episode_steps
+        assert limit == registration.max_episode_steps
+        longest = registration.longest_demo_steps
+        assert EPISODE_LIMIT_FACTOR * longest <= limit < EPISODE_LIMIT_FACTOR * longest + 10
 
 
 def test_unknown_id_lists_every_valid_id():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -10,40 +11,57 @@ import gymnasium as gym
 NAMESPACE = "Optimus"
 
 
+# An episode may last this many times the longest TAMP-expert demonstration, so that a
+# policy whose first place or grasp fails has the time to recover: a retry costs about one
+# demonstration. Robomimic gives its Can and Square tasks, whose demonstrations run up to
+# about 150 steps, a 400-step horizon; 3x is about the same allowance. The paper gives no
+# horizons. (An earlier 1.5x left no room for a retry, so it scored a policy's slow
+# recoveries as failures.)
+EPISODE_LIMIT_FACTOR = 3.0
+
+
 @dataclass(frozen=True)
 class EnvRegistration:
-    """One registered id: entry point, fixed kwargs and episode limit."""
+    """One registered id: entry point, fixed kwargs and the episode limit's basis.
+
+    ``longest_demo_steps`` is the longest TAMP-expert demonstration measured for the task
+    (replans included); the episode limit is :data:`EPISODE_LIMIT_FACTOR` times it,
+    rounded up to a multiple of 10.
+    """
 
     name: str
     entry_point: str
-    max_episode_steps: int
+    longest_demo_steps: int
     kwargs: dict[str, Any] = field(default_factory=dict)
 
     @property
     def env_id(self) -> str:
         return f"{NAMESPACE}/{self.name}-v0"
 
+    @property
+    def max_episode_steps(self) -> int:
+        return 10 * math.ceil(EPISODE_LIMIT_FACTOR * self.longest_demo_steps / 10)
+
 
 _PICK_PLACE = "optimus_envs.envs.pick_place:PickPlaceEnv"
 _MULTI_PICK_PLACE = "optimus_envs.envs.pick_place:MultiPickPlaceEnv"
 
-# Episode limits: 1.5x the longest TAMP-expert demonstration over 200 episodes of
-# benchmarks/tamp_success.py (119, 268, 522, 689 and 244 steps), rounded up to 10. The
-# PickPlace family's come from 50 episodes (PickPlace-1/19/72, Two: 112, 127, 129, 385
-# steps) or 30 (Three, Four, Bins: 622, 572, 592), replans included.
+# Longest demonstrations: the Stack family's over 200 episodes of
+# benchmarks/tamp_success.py, the PickPlace family's over 50 (PickPlace-1/19/72, Two) or
+# 30 (Three, Four, Bins) episodes.
 REGISTRATIONS: tuple[EnvRegistration, ...] = (
-    EnvRegistration("Stack", "optimus_envs.envs.stack:StackEnv", 180, {"num_blocks": 2}),
-    EnvRegistration("StackThree", "optimus_envs.envs.stack:StackEnv", 410, {"num_blocks": 3}),
-    EnvRegistration("StackFour", "optimus_envs.envs.stack:StackEnv", 790, {"num_blocks": 4}),
-    EnvRegistration("StackFive", "optimus_envs.envs.stack:StackEnv", 1040, {"num_blocks": 5}),
-    EnvRegistration("StackAdapt", "optimus_envs.envs.stack:StackAdaptEnv", 370, {"num_blocks": 2}),
-    EnvRegistration("PickPlace-1", _PICK_PLACE, 170, {"object_set": "1"}),
-    EnvRegistration("PickPlace-19", _PICK_PLACE, 200, {"object_set": "19"}),
-    EnvRegistration("PickPlace-72", _PICK_PLACE, 200, {"object_set": "72"}),
-    EnvRegistration("PickPlaceTwo", _MULTI_PICK_PLACE, 580, {"num_objects": 2}),
-    EnvRegistration("PickPlaceThree", _MULTI_PICK_PLACE, 940, {"num_objects": 3}),
-    EnvRegistration("PickPlaceFour", _MULTI_PICK_PLACE, 860, {"num_objects": 4}),
-    EnvRegistration("PickPlaceBins", "optimus_envs.envs.pick_place:PickPlaceBinsEnv", 890),
+    EnvRegistration("Stack", "optimus_envs.envs.stack:StackEnv", 119, {"num_blocks": 2}),
+    EnvRegistration("StackThree", "optimus_envs.envs.stack:StackEnv", 268, {"num_blocks": 3}),
+    EnvRegistration("StackFour", "optimus_envs.envs.stack:StackEnv", 522, {"num_blocks": 4}),
+    EnvRegistration("StackFive", "optimus_envs.envs.stack:StackEnv", 689, {"num_blocks": 5}),
+    EnvRegistration("StackAdapt", "optimus_envs.envs.stack:StackAdaptEnv", 244, {"num_blocks": 2}),
+    EnvRegistration("PickPlace-1", _PICK_PLACE, 112, {"object_set": "1"}),
+    EnvRegistration("PickPlace-19", _PICK_PLACE, 127, {"object_set": "19"}),
+    EnvRegistration("PickPlace-72", _PICK_PLACE, 129, {"object_set": "72"}),
+    EnvRegistration("PickPlaceTwo", _MULTI_PICK_PLACE, 385, {"num_objects": 2}),
+    EnvRegistration("PickPlaceThree", _MULTI_PICK_PLACE, 622, {"num_objects": 3}),
+    EnvRegistration("PickPlaceFour", _MULTI_PICK_PLACE, 572, {"num_objects": 4}),
+    EnvRegistration("PickPlaceBins", "optimus_envs.envs.pick_place:PickPlaceBinsEnv", 592),
 )
 
 ENV_IDS: tuple[str, ...] = tuple(r.env_id for r in REGISTRATIONS)

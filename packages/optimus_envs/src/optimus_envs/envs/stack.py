@@ -41,7 +41,7 @@ _SHARED_SECTIONS = """
 
     ## Episode Termination
     ``terminated`` on success. ``truncated`` by the registered ``max_episode_steps``
-    (about 1.5x the longest expert demonstration).
+    (3x the longest expert demonstration, room for a retry).
 
     ## Arguments
     ``gymnasium.make(id, obs_type=..., control_mode=..., camera_names=None,
