@@ -1,7 +1,7 @@
 """The policy leaderboard on Stack: the Transformer-GMM and its baselines vs the TAMP expert.
 
     uv run python benchmarks/policy_success.py [--steps 20000] [--baseline-steps N]
-        [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote]
+        [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote [KIND ...]]
         [--run KIND=TRAIN_OUTPUT_DIR ...]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
@@ -17,7 +17,7 @@
    and the report records its saved training config.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
    from the same states. ``--gripper-vote`` adds a second row per policy, evaluated with
-   ``optimus-eval --gripper-vote``.
+   ``optimus-eval --gripper-vote``; ``--gripper-vote KIND ...`` only for those types.
 
 Writes ``benchmarks/results/policy_success.{json,md,png}``. Target: the ``lowdim``
 Transformer-GMM at >= 95%.
@@ -211,7 +211,13 @@ def main() -> int:
     parser.add_argument("--lr", type=float, default=None, help="peak learning rate (1e-4)")
     parser.add_argument("--policies", nargs="+", default=list(POLICIES))
     parser.add_argument("--run", nargs="*", default=[], help="KIND=DIR: evaluate, don't train")
-    parser.add_argument("--gripper-vote", action="store_true", help="also evaluate with it")
+    parser.add_argument(
+        "--gripper-vote",
+        nargs="*",
+        default=None,
+        metavar="KIND",
+        help="also evaluate with it: every policy type, or only those named",
+    )
     parser.add_argument("--device", default=None)
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
@@ -222,6 +228,9 @@ def main() -> int:
     given = parse_runs(args.run)
     if unused := sorted(set(given) - set(args.policies)):
         raise SystemExit(f"--run names {unused}, which --policies leaves out; add them there.")
+    voting = set(args.policies) if args.gripper_vote == [] else set(args.gripper_vote or ())
+    if unused := sorted(voting - set(args.policies)):
+        raise SystemExit(f"--gripper-vote names {unused}, which --policies leaves out.")
     training = {}
     schedule = Schedule(args.batch_size, args.lr, args.decay_steps)
     for kind in args.policies:
@@ -229,7 +238,7 @@ def main() -> int:
         run = given.get(kind) or train(kind, root, args.preset, steps, schedule, args.device)
         training[kind] = training_record(run)
         summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device)
-        if args.gripper_vote:
+        if kind in voting:
             summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device, True)
         print(json.dumps(summaries, indent=1), flush=True)  # so far, in case a later one fails
     summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
