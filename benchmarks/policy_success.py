@@ -9,15 +9,18 @@
    0.02 on rotations) on the executed actions so the demos show corrections
    (``optimus_tamp.datagen.noise``).
 2. Each policy type trained with ``lerobot-train`` (through ``optimus train``: the train
-   episodes, batch 16, the paper's optimiser and schedule) for ``--steps``; runs live in
-   ``benchmarks/runs/`` and a finished run is reused. ``--decay-steps`` shortens the
-   learning-rate decay (the paper's is 100K steps), ``--batch-size`` and ``--lr`` (the
-   peak; it decays to a tenth, as the paper's) change the rest; ``--run KIND=DIR`` evaluates an
-   existing training output for that policy type instead (for example a resumed run),
-   and the report records its saved training config.
+   episodes, batch 16, the paper's optimiser and schedule) for ``--steps`` (the
+   Transformer-GMM) or ``--baseline-steps``; runs live in ``benchmarks/runs/``, a finished
+   run is reused and a killed one resumed from its last checkpoint. ``--decay-steps``
+   shortens the learning-rate decay (the paper's is 100K steps), ``--batch-size`` and
+   ``--lr`` (the peak; it decays to a tenth, as the paper's) change the rest; ``--run
+   KIND=DIR`` evaluates an existing training output for that policy type instead (for
+   example a resumed run), and the report records its saved training config.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
    from the same states. ``--gripper-vote`` adds a second row per policy, evaluated with
    ``optimus-eval --gripper-vote``; ``--gripper-vote KIND ...`` only for those types.
+   Each result is saved in its run directory and reused while the checkpoint, problems
+   and episode limit stay the same, so a killed leaderboard resumes too.
 
 Writes ``benchmarks/results/policy_success.{json,md,png}``. Target: the ``lowdim``
 Transformer-GMM at >= 95%.
@@ -35,6 +38,7 @@ HERE = Path(__file__).parent
 RESULTS, DATA, RUNS = HERE / "results", HERE / "data", HERE / "runs"
 POLICIES = ("optimus_transformer_gmm", "optimus_bc_mlp", "optimus_bc_rnn", "optimus_bet")
 TARGET = 0.95
+SAVE_FREQ = 5000  # checkpoints, so a killed training resumes
 
 
 @dataclass(frozen=True)
@@ -85,10 +89,16 @@ def train(
     schedule: Schedule,
     device: str | None,
 ) -> Path:
+    from optimus_policy.train import checkpoint_step, last_checkpoint
     from optimus_policy.train import main as train_main
 
     run = (RUNS / f"{root.name}_{kind}_{preset}_{steps}{schedule.suffix}").resolve()
-    if (run / "checkpoints" / "last" / "pretrained_model" / "model.safetensors").exists():
+    checkpoint = last_checkpoint(run)
+    if checkpoint is not None and checkpoint_step(checkpoint) >= steps:
+        return run
+    if checkpoint is not None:  # a killed run: go on from its last checkpoint
+        if train_main(["--dataset", str(root), "--out", str(run), "--resume"]) != 0:
+            raise RuntimeError(f"Resuming {run} failed; see its log above.")
         return run
     command = [
         "--dataset",
@@ -103,11 +113,15 @@ def train(
         str(steps),
         "--log-freq",
         "1000",
+        "--save-freq",
+        str(min(steps, SAVE_FREQ)),
         "--out",
         str(run),
     ]
     if device:
         command += ["--device", device]
+    if preset == "lowdim" and device in (None, "cpu"):
+        command += ["--num-workers", "1"]  # leaves the other core to the trainer (README)
     command += ["--batch-size", str(schedule.batch_size)]
     if schedule.decay_steps is not None:
         command += ["--decay-steps", str(schedule.decay_steps)]
@@ -135,6 +149,47 @@ def evaluate(
     argv += ["--device", device] if device else []
     argv += ["--gripper-vote"] if gripper_vote else []
     return evaluate(build_parser().parse_args(argv))["summaries"]
+
+
+def evaluate_cached(
+    run: Path,
+    root: Path,
+    episodes: int,
+    seeds: int,
+    device: str | None,
+    gripper_vote: bool,
+) -> list[dict]:
+    """:func:`evaluate` a run, reusing its saved result when nothing it depends on changed.
+
+    A leaderboard takes most of an hour on a 2-core CPU (a failing BC-RNN alone runs 150
+    episodes to the full horizon), so each policy's result is saved in its run directory
+    as it finishes: a killed leaderboard resumes, and a run evaluated while another still
+    trains is not evaluated again. The result is reused only for the same checkpoint
+    step, dataset, problems, seeds, gripper mode and episode limit.
+    """
+    import gymnasium as gym
+
+    import optimus_envs  # noqa: F401  (registers the ids gym.spec looks up)
+    from optimus_policy.evaluation.problems import dataset_env_kwargs
+
+    key = {
+        "checkpoint_step": training_record(run)["steps"],
+        "dataset": str(root),
+        "episodes": episodes,
+        "seeds": seeds,
+        "gripper_vote": gripper_vote,
+        "max_episode_steps": gym.spec(dataset_env_kwargs(root)[0]).max_episode_steps,
+    }
+    path = run / "leaderboard_eval" / f"{'vote' if gripper_vote else 'sampled'}.json"
+    if path.exists():
+        saved = json.loads(path.read_text())
+        if saved["key"] == key:
+            print(f"Reusing {path} (same checkpoint, problems and horizon).", flush=True)
+            return saved["summaries"]
+    summaries = evaluate(run, root, episodes, seeds, False, device, gripper_vote)
+    path.parent.mkdir(exist_ok=True)
+    path.write_text(json.dumps({"key": key, "summaries": summaries}, indent=2))
+    return summaries
 
 
 def training_record(run: Path) -> dict:
@@ -237,9 +292,8 @@ def main() -> int:
         steps = args.steps if kind == POLICIES[0] else baseline_steps
         run = given.get(kind) or train(kind, root, args.preset, steps, schedule, args.device)
         training[kind] = training_record(run)
-        summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device)
-        if kind in voting:
-            summaries += evaluate(run, root, args.episodes, args.seeds, False, args.device, True)
+        for vote in (False, True) if kind in voting else (False,):
+            summaries += evaluate_cached(run, root, args.episodes, args.seeds, args.device, vote)
         print(json.dumps(summaries, indent=1), flush=True)  # so far, in case a later one fails
     summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
     from optimus_policy.evaluation.report import Summary, markdown
