@@ -1,6 +1,6 @@
 """The policy leaderboard on Stack: the Transformer-GMM and its baselines vs the TAMP expert.
 
-    uv run python benchmarks/policy_success.py [--steps 20000] [--baseline-steps N]
+    uv run python benchmarks/policy_success.py [--steps 40000] [--baseline-steps 10000]
         [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote [KIND ...]]
         [--run KIND=TRAIN_OUTPUT_DIR ...]
 
@@ -253,10 +253,8 @@ def main() -> int:
     parser.add_argument(
         "--action-noise-rotation", type=float, default=0.02, help="its std on rotations"
     )
-    parser.add_argument("--steps", type=int, default=20_000)
-    parser.add_argument(
-        "--baseline-steps", type=int, default=None, help="for the baselines (default: --steps)"
-    )
+    parser.add_argument("--steps", type=int, default=40_000, help="for the Transformer-GMM")
+    parser.add_argument("--baseline-steps", type=int, default=10_000, help="for the baselines")
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument(
@@ -279,7 +277,6 @@ def main() -> int:
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     root = dataset(args.demos, args.preset, args.action_noise, args.action_noise_rotation)
     summaries = []
-    baseline_steps = args.baseline_steps or args.steps
     given = parse_runs(args.run)
     if unused := sorted(set(given) - set(args.policies)):
         raise SystemExit(f"--run names {unused}, which --policies leaves out; add them there.")
@@ -289,7 +286,7 @@ def main() -> int:
     training = {}
     schedule = Schedule(args.batch_size, args.lr, args.decay_steps)
     for kind in args.policies:
-        steps = args.steps if kind == POLICIES[0] else baseline_steps
+        steps = args.steps if kind == POLICIES[0] else args.baseline_steps
         run = given.get(kind) or train(kind, root, args.preset, steps, schedule, args.device)
         training[kind] = training_record(run)
         for vote in (False, True) if kind in voting else (False,):
