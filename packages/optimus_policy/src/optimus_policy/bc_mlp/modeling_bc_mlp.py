@@ -45,4 +45,5 @@ class OptimusBCMLPPolicy(OptimusPolicy):
             self._params(batch),
             low_noise=self.config.low_noise_eval,
             vote_dim=self.config.gripper_vote_dim,
+            most_likely=self.config.most_likely_mode,
         )[:, None]

@@ -55,4 +55,5 @@ class OptimusBCRNNPolicy(OptimusPolicy):
             self.head(output[:, -1]),
             low_noise=self.config.low_noise_eval,
             vote_dim=self.config.gripper_vote_dim,
+            most_likely=self.config.most_likely_mode,
         )[:, None]

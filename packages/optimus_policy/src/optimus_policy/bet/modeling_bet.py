@@ -80,7 +80,10 @@ class OptimusBeTPolicy(OptimusPolicy):
         )
         logits, offsets = self._heads(output)
         probabilities = (logits / self.config.sample_temperature).softmax(-1)
-        chosen = torch.multinomial(probabilities, 1)[:, 0]
+        if self.config.most_likely_mode:
+            chosen = probabilities.argmax(-1)
+        else:
+            chosen = torch.multinomial(probabilities, 1)[:, 0]
         index = chosen[:, None, None].expand(-1, 1, offsets.shape[-1])
         action = self.bin_centres[chosen] + offsets.gather(1, index)[:, 0]
         dim = self.config.gripper_vote_dim

@@ -73,6 +73,9 @@ class OptimusPolicyConfig(PreTrainedConfig):
     # gives it the sign the predicted distribution makes more probable instead of the
     # sampled mode's (common/gmm). None = robomimic's plain sampling, as in the paper.
     gripper_vote_dim: int | None = None
+    # Evaluation acts with the highest-weight mode (BeT: the most probable bin) instead of
+    # sampling one by its weight, as robomimic does. Deterministic; opt-in.
+    most_likely_mode: bool = False
     # Rollouts encode only the newest frame and reuse the window's earlier tokens.
     cache_rollout_tokens: bool = True
     # "bfloat16" / "float16" / "float32"; None picks bfloat16 on CUDA, float32 elsewhere.

@@ -12,6 +12,10 @@ probable, ``P(a > 0) = sum_k w_k Phi(mu_k / sigma_k)``. Sampling a mode per step
 low-weight mode that disagrees about the gripper open it mid-carry; on Stack, rollouts of
 one checkpoint toggled the gripper 3 to 21 times per episode where the expert toggles it
 twice.
+
+``most_likely`` replaces the sampled mode by the highest-weight one, so the action no
+longer depends on the random stream at all (with low noise): a mode that carries 10% of
+the weight then never acts, where sampling lets it act on one step in ten.
 """
 
 from __future__ import annotations
@@ -68,14 +72,20 @@ def gmm_sample(
     low_noise: bool,
     generator: torch.Generator | None = None,
     vote_dim: int | None = None,
+    most_likely: bool = False,
 ) -> torch.Tensor:
-    """One action per batch element: a sampled mode, plus noise (tiny if ``low_noise``).
+    """One action per batch element: a sampled mode (the heaviest if ``most_likely``),
+    plus noise (tiny if ``low_noise``).
 
     With ``vote_dim``, that dimension is instead +1 or -1, whichever sign the mixture
     makes more probable (see the module docstring).
     """
-    probabilities = params.logits.softmax(-1).reshape(-1, params.logits.shape[-1])
-    modes = torch.multinomial(probabilities, 1, generator=generator).view(params.logits.shape[:-1])
+    if most_likely:
+        modes = params.logits.argmax(-1)
+    else:
+        probabilities = params.logits.softmax(-1).reshape(-1, params.logits.shape[-1])
+        modes = torch.multinomial(probabilities, 1, generator=generator)
+        modes = modes.view(params.logits.shape[:-1])
     index = modes[..., None, None].expand(*modes.shape, 1, params.means.shape[-1])
     mean = params.means.gather(-2, index).squeeze(-2)
     scale = params.scales.gather(-2, index).squeeze(-2)

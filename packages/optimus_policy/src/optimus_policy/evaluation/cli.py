@@ -9,8 +9,9 @@ seed, and reports the success rate with a 95% interval over seeds and the per-ac
 latency. ``--expert`` also runs the TAMP expert from the same states (the paper's
 OPTIMUS-versus-TAMP comparison). ``--gripper-vote`` decides the gripper (the last action
 dimension of every Optimus env) by the policy's whole predicted distribution instead of
-the sampled mode (``gripper_vote_dim``, common/gmm); without it the protocol is the
-paper's. Needs ``optimus-policy[sim]``.
+the sampled mode (``gripper_vote_dim``, common/gmm); ``--most-likely-mode`` acts with the
+highest-weight mode instead of a sampled one (``most_likely_mode``). Without either the
+protocol is the paper's. Needs ``optimus-policy[sim]``.
 """
 
 from __future__ import annotations
@@ -44,7 +45,9 @@ def resolve_checkpoint(path: Path) -> Path:
     )
 
 
-def load_policy(path: Path, device: str | None, gripper_vote: bool = False):
+def load_policy(
+    path: Path, device: str | None, gripper_vote: bool = False, most_likely_mode: bool = False
+):
     from lerobot.configs import PreTrainedConfig
     from lerobot.policies.factory import get_policy_class, make_pre_post_processors
 
@@ -56,6 +59,7 @@ def load_policy(path: Path, device: str | None, gripper_vote: bool = False):
         config.device = device
     if gripper_vote:
         config.gripper_vote_dim = -1  # every Optimus action space ends with the gripper
+    config.most_likely_mode = most_likely_mode
     policy = get_policy_class(config.type).from_pretrained(checkpoint, config=config)
     policy.eval()
     preprocessor, postprocessor = make_pre_post_processors(
@@ -108,7 +112,7 @@ def evaluate(args: argparse.Namespace) -> dict:
     summaries: list[Summary] = []
     if args.policy is not None:
         policy, preprocessor, postprocessor, config = load_policy(
-            args.policy, args.device, args.gripper_vote
+            args.policy, args.device, args.gripper_vote, args.most_likely_mode
         )
         env = _make_env(env_id, env_kwargs, args.videos)
         check_policy_fits_env(config.input_features, env.observation_space, env_id)
@@ -132,10 +136,12 @@ def evaluate(args: argparse.Namespace) -> dict:
                 )
             report["videos"] += _write_videos(results, args.out / "videos", config.type)
         env.close()
-        vote = ", gripper vote" if args.gripper_vote else ""
-        summaries.append(summarise(f"{config.type} ({config.preset}{vote})", results))
+        decoding = ", gripper vote" if args.gripper_vote else ""
+        decoding += ", most likely mode" if args.most_likely_mode else ""
+        summaries.append(summarise(f"{config.type} ({config.preset}{decoding})", results))
         report["policy"] = str(resolve_checkpoint(args.policy))
         report["gripper_vote"] = args.gripper_vote
+        report["most_likely_mode"] = args.most_likely_mode
         report["episode_results"] = [
             {"episode": r.episode_index, "seed": r.seed, "success": r.success, "steps": r.steps}
             for r in results
@@ -180,6 +186,11 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         "--gripper-vote",
         action="store_true",
         help="decide the gripper by the whole predicted distribution, not the sampled mode",
+    )
+    parser.add_argument(
+        "--most-likely-mode",
+        action="store_true",
+        help="act with the highest-weight mode (BeT: bin) instead of sampling one",
     )
     parser.add_argument("--videos", action="store_true", help="mp4 of every first-seed episode")
     parser.add_argument("--device", default=None)

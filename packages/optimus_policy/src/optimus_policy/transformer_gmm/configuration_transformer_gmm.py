@@ -14,9 +14,18 @@ from optimus_policy.common.config import OptimusPolicyConfig
 class OptimusTransformerGMMConfig(OptimusPolicyConfig):
     """A causal transformer over ``context_length`` observation tokens with a GMM head.
 
-    Trained on the last token's action likelihood; observation windows come from LeRobot's
-    ``delta_timestamps`` (the current frame and the ``context_length - 1`` before it).
+    Trained on the last token's action likelihood, as the paper and robomimic's default
+    do; observation windows come from LeRobot's ``delta_timestamps`` (the current frame and
+    the ``context_length - 1`` before it).
+
+    ``supervise_all_steps`` (robomimic's ``algo.transformer.supervise_all_steps``, off
+    there too) also scores every earlier token against its own step's action, so a window
+    gives ``context_length`` labels instead of one. The causal mask keeps each of them an
+    honest prediction from its own past; padded steps before an episode's start are left
+    out. The rollout is unchanged (it still acts on the last token).
     """
+
+    supervise_all_steps: bool = False
 
     @property
     def observation_delta_indices(self) -> list[int]:
@@ -24,4 +33,4 @@ class OptimusTransformerGMMConfig(OptimusPolicyConfig):
 
     @property
     def action_delta_indices(self) -> list[int]:
-        return [0]
+        return self.observation_delta_indices if self.supervise_all_steps else [0]

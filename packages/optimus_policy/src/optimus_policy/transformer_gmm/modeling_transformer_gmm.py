@@ -2,7 +2,8 @@
 
 One token per timestep (camera keypoint features and low-dim inputs, linearly projected,
 plus a learned position, then LayerNorm and dropout); a causal pre-LN GPT; a 5-mode GMM
-on the last token. Matches robomimic's ``BC_Transformer_GMM`` as OPTIMUS configured it.
+on the last token (on every token with the opt-in ``supervise_all_steps``). Matches
+robomimic's ``BC_Transformer_GMM`` as OPTIMUS configured it.
 
 Rollouts keep a window of the last ``context_length`` observations. With
 ``cache_rollout_tokens`` (the default) each step encodes only the newest frame and reuses
@@ -41,9 +42,16 @@ class OptimusTransformerGMMPolicy(OptimusPolicy):
         self._window.clear()
 
     def forward(self, batch: dict[str, torch.Tensor], reduction: str = "mean"):
-        """``-log p(a_t)`` on the window's last step."""
-        params = self.head(self.transformer(self.inputs(batch))[:, -1])
-        nll = -gmm_log_prob(params, batch[ACTION][:, -1])
+        """``-log p(a_t)`` on the window's last step (every real step with
+        ``supervise_all_steps``)."""
+        outputs = self.transformer(self.inputs(batch))
+        if not self.config.supervise_all_steps:
+            nll = -gmm_log_prob(self.head(outputs[:, -1]), batch[ACTION][:, -1])
+        else:
+            per_step = -gmm_log_prob(self.head(outputs), batch[ACTION])  # (B, T)
+            pad = batch.get(f"{ACTION}_is_pad")
+            valid = ~pad if pad is not None else torch.ones_like(per_step, dtype=torch.bool)
+            nll = (per_step * valid).sum(-1) / valid.sum(-1).clamp(min=1)
         loss = nll.mean() if reduction == "mean" else nll
         return loss, {"nll": float(nll.detach().mean())}
 
@@ -56,4 +64,5 @@ class OptimusTransformerGMMPolicy(OptimusPolicy):
             self.head(output),
             low_noise=self.config.low_noise_eval,
             vote_dim=self.config.gripper_vote_dim,
+            most_likely=self.config.most_likely_mode,
         )[:, None]
