@@ -2,7 +2,7 @@
 
     uv run python benchmarks/policy_success.py [--steps 40000] [--baseline-steps 10000]
         [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote [KIND ...]]
-        [--run KIND=TRAIN_OUTPUT_DIR ...]
+        [--supervise-all-steps] [--run KIND=TRAIN_OUTPUT_DIR ...]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
    generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.1, and
@@ -16,6 +16,8 @@
    ``--lr`` (the peak; it decays to a tenth, as the paper's) change the rest; ``--run
    KIND=DIR`` evaluates an existing training output for that policy type instead (for
    example a resumed run), and the report records its saved training config.
+   ``--supervise-all-steps`` adds a second Transformer-GMM, trained with the GMM loss on
+   every window position (``supervise_all_steps``) instead of the paper's last one.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
    from the same states. ``--gripper-vote`` adds a second row per policy, evaluated with
    ``optimus-eval --gripper-vote``; ``--gripper-vote KIND ...`` only for those types.
@@ -88,11 +90,13 @@ def train(
     steps: int,
     schedule: Schedule,
     device: str | None,
+    all_steps: bool = False,
 ) -> Path:
     from optimus_policy.train import checkpoint_step, last_checkpoint
     from optimus_policy.train import main as train_main
 
-    run = (RUNS / f"{root.name}_{kind}_{preset}_{steps}{schedule.suffix}").resolve()
+    name = f"{root.name}_{kind}_{preset}_{steps}{schedule.suffix}"
+    run = (RUNS / (name + ("_allsteps" if all_steps else ""))).resolve()
     checkpoint = last_checkpoint(run)
     if checkpoint is not None and checkpoint_step(checkpoint) >= steps:
         return run
@@ -127,6 +131,8 @@ def train(
         command += ["--decay-steps", str(schedule.decay_steps)]
     if schedule.lr is not None:
         command += ["--lr", str(schedule.lr)]
+    if all_steps:  # a LeRobot flag: optimus train passes what follows "--" through
+        command += ["--", "--policy.supervise_all_steps=true"]
     if train_main(command) != 0:
         raise RuntimeError(f"Training {kind} failed; see its log above.")
     return run
@@ -271,6 +277,11 @@ def main() -> int:
         metavar="KIND",
         help="also evaluate with it: every policy type, or only those named",
     )
+    parser.add_argument(
+        "--supervise-all-steps",
+        action="store_true",
+        help="also a Transformer-GMM with the loss on every window position",
+    )
     parser.add_argument("--device", default=None)
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
@@ -285,10 +296,17 @@ def main() -> int:
         raise SystemExit(f"--gripper-vote names {unused}, which --policies leaves out.")
     training = {}
     schedule = Schedule(args.batch_size, args.lr, args.decay_steps)
-    for kind in args.policies:
+    entries = [(kind, False) for kind in args.policies]
+    if args.supervise_all_steps:
+        if POLICIES[0] not in args.policies:
+            raise SystemExit(f"--supervise-all-steps needs {POLICIES[0]} in --policies.")
+        entries.insert(args.policies.index(POLICIES[0]) + 1, (POLICIES[0], True))
+    for kind, all_steps in entries:
         steps = args.steps if kind == POLICIES[0] else args.baseline_steps
-        run = given.get(kind) or train(kind, root, args.preset, steps, schedule, args.device)
-        training[kind] = training_record(run)
+        run = (None if all_steps else given.get(kind)) or train(
+            kind, root, args.preset, steps, schedule, args.device, all_steps
+        )
+        training[kind + (" (all steps)" if all_steps else "")] = training_record(run)
         for vote in (False, True) if kind in voting else (False,):
             summaries += evaluate_cached(run, root, args.episodes, args.seeds, args.device, vote)
         print(json.dumps(summaries, indent=1), flush=True)  # so far, in case a later one fails

@@ -72,14 +72,16 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, tmp_path):
     assert expert["name"] == "TAMP expert" and expert["success_mean"] == 1.0
     assert len(report["episode_results"]) == 2
     assert report["videos"] and all(path.endswith(".mp4") for path in report["videos"])
-    assert report["gripper_vote"] is False
+    assert report["gripper_vote"] is False and report["most_likely_mode"] is False
 
     voted = tmp_path / "eval_vote"
     common = ["--policy", str(run), "--dataset", str(tamp_dataset), "--episodes", "1"]
-    assert eval_main([*common, "--seeds", "1", "--gripper-vote", "--out", str(voted)]) == 0
+    decoding = ["--gripper-vote", "--most-likely-mode"]
+    assert eval_main([*common, "--seeds", "1", *decoding, "--out", str(voted)]) == 0
     report = json.loads((voted / "eval.json").read_text())
-    assert report["gripper_vote"] is True
-    assert report["summaries"][0]["name"] == "optimus_transformer_gmm (lowdim, gripper vote)"
+    assert report["gripper_vote"] is True and report["most_likely_mode"] is True
+    name = "optimus_transformer_gmm (lowdim, gripper vote, most likely mode)"
+    assert report["summaries"][0]["name"] == name
 
 
 def test_the_interval_over_seeds_needs_two_seeds():

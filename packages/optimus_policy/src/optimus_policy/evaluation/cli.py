@@ -136,9 +136,10 @@ def evaluate(args: argparse.Namespace) -> dict:
                 )
             report["videos"] += _write_videos(results, args.out / "videos", config.type)
         env.close()
-        decoding = ", gripper vote" if args.gripper_vote else ""
-        decoding += ", most likely mode" if args.most_likely_mode else ""
-        summaries.append(summarise(f"{config.type} ({config.preset}{decoding})", results))
+        variant = ", all steps" if getattr(config, "supervise_all_steps", False) else ""
+        variant += ", gripper vote" if args.gripper_vote else ""
+        variant += ", most likely mode" if args.most_likely_mode else ""
+        summaries.append(summarise(f"{config.type} ({config.preset}{variant})", results))
         report["policy"] = str(resolve_checkpoint(args.policy))
         report["gripper_vote"] = args.gripper_vote
         report["most_likely_mode"] = args.most_likely_mode
