@@ -2,7 +2,7 @@
 
     uv run python benchmarks/policy_success.py [--steps 40000] [--baseline-steps 10000]
         [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote [KIND ...]]
-        [--supervise-all-steps] [--run KIND=TRAIN_OUTPUT_DIR ...]
+        [--supervise-all-steps] [--average-last N] [--run KIND=TRAIN_OUTPUT_DIR ...]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
    generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.1, and
@@ -21,6 +21,9 @@
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
    from the same states. ``--gripper-vote`` adds a second row per policy, evaluated with
    ``optimus-eval --gripper-vote``; ``--gripper-vote KIND ...`` only for those types.
+   ``--average-last N`` adds rows for the uniform average of each run's last N saved
+   checkpoints (``optimus-average``; they are 5000 steps apart); a run with fewer
+   checkpoints gets no such row, and the report lists it under ``averaging_skipped``.
    Each result is saved in its run directory and reused while the checkpoint, problems
    and episode limit stay the same, so a killed leaderboard resumes too.
 
@@ -139,7 +142,7 @@ def train(
 
 
 def evaluate(
-    run: Path | None,
+    policy: Path | None,
     root: Path,
     episodes: int,
     seeds: int,
@@ -150,7 +153,7 @@ def evaluate(
     from optimus_policy.evaluation.cli import build_parser, evaluate
 
     argv = ["--dataset", str(root), "--episodes", str(episodes), "--seeds", str(seeds)]
-    argv += ["--policy", str(run)] if run else []
+    argv += ["--policy", str(policy)] if policy else []
     argv += ["--expert"] if expert else []
     argv += ["--device", device] if device else []
     argv += ["--gripper-vote"] if gripper_vote else []
@@ -164,6 +167,7 @@ def evaluate_cached(
     seeds: int,
     device: str | None,
     gripper_vote: bool,
+    average_last: int | None = None,
 ) -> list[dict]:
     """:func:`evaluate` a run, reusing its saved result when nothing it depends on changed.
 
@@ -171,7 +175,8 @@ def evaluate_cached(
     episodes to the full horizon), so each policy's result is saved in its run directory
     as it finishes: a killed leaderboard resumes, and a run evaluated while another still
     trains is not evaluated again. The result is reused only for the same checkpoint
-    step, dataset, problems, seeds, gripper mode and episode limit.
+    step, dataset, problems, seeds, gripper mode, averaging and episode limit. With
+    ``average_last`` the policy is the average of the run's last checkpoints.
     """
     import gymnasium as gym
 
@@ -184,18 +189,42 @@ def evaluate_cached(
         "episodes": episodes,
         "seeds": seeds,
         "gripper_vote": gripper_vote,
+        "average_last": average_last,
         "max_episode_steps": gym.spec(dataset_env_kwargs(root)[0]).max_episode_steps,
     }
-    path = run / "leaderboard_eval" / f"{'vote' if gripper_vote else 'sampled'}.json"
+    name = ("vote" if gripper_vote else "sampled") + (f"_avg{average_last}" if average_last else "")
+    path = run / "leaderboard_eval" / f"{name}.json"
     if path.exists():
         saved = json.loads(path.read_text())
-        if saved["key"] == key:
+        # Results saved before averaging existed are of the plain last checkpoint.
+        if {"average_last": None} | saved["key"] == key:
             print(f"Reusing {path} (same checkpoint, problems and horizon).", flush=True)
             return saved["summaries"]
-    summaries = evaluate(run, root, episodes, seeds, False, device, gripper_vote)
+    policy = averaged_model(run, average_last) if average_last else run
+    summaries = evaluate(policy, root, episodes, seeds, False, device, gripper_vote)
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps({"key": key, "summaries": summaries}, indent=2))
     return summaries
+
+
+def averaged_model(run: Path, last: int) -> Path:
+    """The average of ``run``'s last ``last`` checkpoints, made once and then reused."""
+    from optimus_policy.averaging import (
+        RECORD_FILE,
+        average_checkpoints,
+        pretrained_dir,
+        run_checkpoints,
+    )
+
+    checkpoints = run_checkpoints(run)[-last:]
+    if len(checkpoints) < last:
+        raise SystemExit(f"{run} has {len(checkpoints)} checkpoints; --average-last {last}.")
+    out = run / "averaged" / f"last{last}" / "pretrained_model"
+    sources = [str(pretrained_dir(c)) for c in checkpoints]
+    record = out / RECORD_FILE
+    if not record.exists() or json.loads(record.read_text()) != sources:
+        average_checkpoints(checkpoints, out)
+    return out
 
 
 def training_record(run: Path) -> dict:
@@ -282,9 +311,18 @@ def main() -> int:
         action="store_true",
         help="also a Transformer-GMM with the loss on every window position",
     )
+    parser.add_argument(
+        "--average-last",
+        type=int,
+        default=None,
+        metavar="N",
+        help="also evaluate the average of each run's last N checkpoints",
+    )
     parser.add_argument("--device", default=None)
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
+    if args.average_last is not None and args.average_last < 2:
+        raise SystemExit("--average-last needs at least 2 checkpoints.")
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     root = dataset(args.demos, args.preset, args.action_noise, args.action_noise_rotation)
     summaries = []
@@ -294,7 +332,7 @@ def main() -> int:
     voting = set(args.policies) if args.gripper_vote == [] else set(args.gripper_vote or ())
     if unused := sorted(voting - set(args.policies)):
         raise SystemExit(f"--gripper-vote names {unused}, which --policies leaves out.")
-    training = {}
+    training, skipped = {}, []
     schedule = Schedule(args.batch_size, args.lr, args.decay_steps)
     entries = [(kind, False) for kind in args.policies]
     if args.supervise_all_steps:
@@ -307,8 +345,20 @@ def main() -> int:
             kind, root, args.preset, steps, schedule, args.device, all_steps
         )
         training[kind + (" (all steps)" if all_steps else "")] = training_record(run)
-        for vote in (False, True) if kind in voting else (False,):
-            summaries += evaluate_cached(run, root, args.episodes, args.seeds, args.device, vote)
+        averages: tuple[int | None, ...] = (None,)
+        if args.average_last:
+            from optimus_policy.averaging import run_checkpoints
+
+            if len(run_checkpoints(run)) >= args.average_last:
+                averages += (args.average_last,)
+            else:
+                skipped.append(run.name)
+                print(f"{run.name}: fewer than {args.average_last} checkpoints, not averaged.")
+        for average in averages:
+            for vote in (False, True) if kind in voting else (False,):
+                summaries += evaluate_cached(
+                    run, root, args.episodes, args.seeds, args.device, vote, average
+                )
         print(json.dumps(summaries, indent=1), flush=True)  # so far, in case a later one fails
     summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
     from optimus_policy.evaluation.report import Summary, markdown
@@ -328,6 +378,8 @@ def main() -> int:
         "training": training,
         "episodes": args.episodes,
         "seeds": args.seeds,
+        "average_last": args.average_last,
+        "averaging_skipped": skipped,
         "summaries": summaries,
     }
     args.out.mkdir(parents=True, exist_ok=True)
@@ -344,6 +396,13 @@ def main() -> int:
         )
         + "\n\n"
     )
+    if args.average_last:
+        header += (
+            f"Rows marked 'checkpoints averaged': the uniform average of a run's last "
+            f"{args.average_last} checkpoints, {SAVE_FREQ} steps apart"
+            + (f" (too few checkpoints: {', '.join(skipped)})" if skipped else "")
+            + ".\n\n"
+        )
     (args.out / "policy_success.md").write_text(header + table + "\n")
     plot(summaries, args.out / "policy_success.png")
     print(header + table)

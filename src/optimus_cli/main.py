@@ -46,6 +46,12 @@ def _eval(args: argparse.Namespace) -> int:
     return run(args)
 
 
+def _average(args: argparse.Namespace) -> int:
+    from optimus_policy.averaging import run
+
+    return run(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="optimus", description="Optimus command line.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -82,6 +88,12 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation = commands.add_parser("eval", help="Evaluate on held-out TAMP problems.")
     build_eval_parser(evaluation)
     evaluation.set_defaults(handler=_eval)
+
+    from optimus_policy.averaging import build_parser as build_average_parser
+
+    average = commands.add_parser("average", help="Average the weights of a run's checkpoints.")
+    build_average_parser(average)
+    average.set_defaults(handler=_average)
     return parser
 
 

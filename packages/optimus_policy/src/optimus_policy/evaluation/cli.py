@@ -139,6 +139,9 @@ def evaluate(args: argparse.Namespace) -> dict:
         variant = ", all steps" if getattr(config, "supervise_all_steps", False) else ""
         variant += ", gripper vote" if args.gripper_vote else ""
         variant += ", most likely mode" if args.most_likely_mode else ""
+        averaged = resolve_checkpoint(args.policy) / "averaged_from.json"
+        if averaged.is_file():  # written by optimus-average
+            variant += f", {len(json.loads(averaged.read_text()))} checkpoints averaged"
         summaries.append(summarise(f"{config.type} ({config.preset}{variant})", results))
         report["policy"] = str(resolve_checkpoint(args.policy))
         report["gripper_vote"] = args.gripper_vote

@@ -1,0 +1,71 @@
+"""``optimus-average``: a policy from the mean of a run's checkpoint weights."""
+
+import json
+
+import pytest
+import torch
+from safetensors.torch import load_file, save_file
+
+from optimus_policy.averaging import average_checkpoints
+
+from .conftest import make_policy
+from .synthetic import write_dataset
+
+
+def _saved(tmp_path, name, seed, **overrides):
+    torch.manual_seed(seed)
+    directory = tmp_path / name / "pretrained_model"
+    make_policy(preset="lowdim", **overrides).save_pretrained(directory)
+    return directory.parent
+
+
+def test_a_real_run_averages_into_a_loadable_policy(tmp_path):
+    """Two checkpoints of one lerobot-train run, averaged through ``optimus average``."""
+    from optimus_cli.main import main as optimus_main
+    from optimus_policy.evaluation.cli import load_policy
+    from optimus_policy.train import main as train_main
+
+    data = write_dataset(tmp_path / "data", episodes=3, length=16)
+    run = tmp_path / "run"
+    argv = ["--dataset", str(data), "--repo-id", "test/synthetic", "--out", str(run)]
+    argv += ["--preset", "lowdim", "--steps", "2", "--save-freq", "1", "--num-workers", "0"]
+    assert train_main([*argv, "--device", "cpu"]) == 0
+    assert optimus_main(["average", "--run", str(run), "--last", "2"]) == 0
+    out = run / "averaged" / "last2" / "pretrained_model"
+    sources = [run / "checkpoints" / s / "pretrained_model" for s in ("000001", "000002")]
+    assert json.loads((out / "averaged_from.json").read_text()) == [str(s) for s in sources]
+    first, second = (load_file(s / "model.safetensors") for s in sources)
+    averaged = load_file(out / "model.safetensors")
+    assert averaged.keys() == second.keys()
+    moved = [k for k in second if not torch.equal(first[k], second[k])]
+    assert moved  # a training step changed the weights, so the average is a new model
+    for key in moved:
+        torch.testing.assert_close(averaged[key], (first[key] + second[key]) / 2)
+    policy, preprocessor, _, _ = load_policy(out, "cpu")
+    assert preprocessor is not None
+    assert torch.equal(dict(policy.state_dict())[moved[0]], averaged[moved[0]])
+
+
+def test_checkpoints_of_different_models_are_refused(tmp_path):
+    one, other = _saved(tmp_path, "a", 0), _saved(tmp_path, "b", 1, dropout=0.0)
+    with pytest.raises(ValueError, match="another config"):
+        average_checkpoints([one, other], tmp_path / "out")
+
+
+def test_differing_integer_tensors_are_refused(tmp_path):
+    one, other = _saved(tmp_path, "a", 0), _saved(tmp_path, "b", 1)
+    for directory, value in ((one, 0), (other, 1)):
+        path = directory / "pretrained_model" / "model.safetensors"
+        state = load_file(path)
+        state["step_counter"] = torch.tensor([value])
+        save_file(state, path)
+    with pytest.raises(ValueError, match="'step_counter' differs"):
+        average_checkpoints([one, other], tmp_path / "out")
+
+
+def test_one_checkpoint_or_a_missing_model_fails_clearly(tmp_path):
+    one = _saved(tmp_path, "a", 0)
+    with pytest.raises(ValueError, match="at least two"):
+        average_checkpoints([one], tmp_path / "out")
+    with pytest.raises(FileNotFoundError, match=r"No model\.safetensors"):
+        average_checkpoints([one, tmp_path / "nowhere"], tmp_path / "out")
