@@ -19,8 +19,9 @@
    ``--supervise-all-steps`` adds a second Transformer-GMM, trained with the GMM loss on
    every window position (``supervise_all_steps``) instead of the paper's last one.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
-   from the same states. ``--gripper-vote`` adds a second row per policy, evaluated with
-   ``optimus-eval --gripper-vote``; ``--gripper-vote KIND ...`` only for those types.
+   from the same states (unless ``--no-expert``). ``--gripper-vote`` adds a second row
+   per policy, evaluated with ``optimus-eval --gripper-vote``; ``--gripper-vote KIND ...``
+   only for those types.
    ``--average-last N`` adds rows for the uniform average of each run's last N saved
    checkpoints (``optimus-average``; they are 5000 steps apart); a run with fewer
    checkpoints gets no such row, and the report lists it under ``averaging_skipped``.
@@ -318,6 +319,9 @@ def main() -> int:
         metavar="N",
         help="also evaluate the average of each run's last N checkpoints",
     )
+    parser.add_argument(
+        "--no-expert", action="store_true", help="no TAMP expert row (another table has it)"
+    )
     parser.add_argument("--device", default=None)
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
@@ -360,7 +364,8 @@ def main() -> int:
                     run, root, args.episodes, args.seeds, args.device, vote, average
                 )
         print(json.dumps(summaries, indent=1), flush=True)  # so far, in case a later one fails
-    summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
+    if not args.no_expert:
+        summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
     from optimus_policy.evaluation.report import Summary, markdown
 
     table = markdown(
