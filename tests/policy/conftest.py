@@ -74,6 +74,23 @@ def training_batch(policy, batch_size: int = 4, seed: int = 0) -> dict[str, torc
     return batch
 
 
+def lowdim_rollout_policy(kind: str, **overrides):
+    """A fresh ``lowdim`` policy in eval mode and one observation frame for it.
+
+    BeT's k-means centres are spread over the action box (a dataset would fit them).
+    """
+    torch.manual_seed(0)
+    policy = make_policy(kind, preset="lowdim", **overrides).eval()
+    if kind == "optimus_bet":
+        policy.bin_centres.copy_(torch.rand_like(policy.bin_centres) * 2 - 1)
+    frame = {
+        k: v[:, 0] if v.dim() > 2 and policy.config.observation_delta_indices else v
+        for k, v in training_batch(policy, batch_size=1).items()
+        if k.startswith("observation")
+    }
+    return policy, frame
+
+
 @pytest.fixture(autouse=True)
 def _two_threads():
     torch.set_num_threads(2)

@@ -6,7 +6,7 @@ from torch import distributions as D
 
 from optimus_policy.common.gmm import GMMParams, gmm_sample, probability_positive
 
-from .conftest import POLICIES, make_policy, random_gmm_params, training_batch
+from .conftest import POLICIES, lowdim_rollout_policy, make_policy, random_gmm_params
 
 
 def test_probability_positive_matches_torch_distributions():
@@ -40,15 +40,7 @@ def test_the_vote_overrides_a_sampled_minority_mode_but_not_the_arm():
 
 @pytest.mark.parametrize("kind", POLICIES)
 def test_every_policy_votes_a_binary_gripper(kind):
-    torch.manual_seed(0)
-    policy = make_policy(kind, preset="lowdim", gripper_vote_dim=-1).eval()
-    if kind == "optimus_bet":
-        policy.bin_centres.copy_(torch.rand_like(policy.bin_centres) * 2 - 1)
-    frame = {
-        k: v[:, 0] if v.dim() > 2 and policy.config.observation_delta_indices else v
-        for k, v in training_batch(policy, batch_size=1).items()
-        if k.startswith("observation")
-    }
+    policy, frame = lowdim_rollout_policy(kind, gripper_vote_dim=-1)
     policy.reset()
     grippers = {float(policy.select_action(frame)[0, -1]) for _ in range(5)}
     assert grippers <= {-1.0, 1.0}

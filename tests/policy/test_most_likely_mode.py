@@ -5,7 +5,7 @@ import torch
 
 from optimus_policy.common.gmm import gmm_sample
 
-from .conftest import POLICIES, make_policy, random_gmm_params, training_batch
+from .conftest import POLICIES, lowdim_rollout_policy, random_gmm_params
 
 
 def test_the_heaviest_mode_acts_whatever_the_random_stream():
@@ -23,15 +23,7 @@ def test_the_heaviest_mode_acts_whatever_the_random_stream():
 
 @pytest.mark.parametrize("kind", POLICIES)
 def test_every_policy_acts_deterministically(kind):
-    torch.manual_seed(0)
-    policy = make_policy(kind, preset="lowdim", most_likely_mode=True).eval()
-    if kind == "optimus_bet":
-        policy.bin_centres.copy_(torch.rand_like(policy.bin_centres) * 2 - 1)
-    frame = {
-        k: v[:, 0] if v.dim() > 2 and policy.config.observation_delta_indices else v
-        for k, v in training_batch(policy, batch_size=1).items()
-        if k.startswith("observation")
-    }
+    policy, frame = lowdim_rollout_policy(kind, most_likely_mode=True)
     actions = []
     for seed in range(3):
         torch.manual_seed(seed)
