@@ -5,16 +5,17 @@
 
 Why: a Transformer-GMM's rollout success swings widely between checkpoints of one run
 (on Stack, 50 held-out problems, one run: 34% at 15K steps, 16% at 20K, 2% at 25K, 68% at
-40K), while its training loss barely moves. The swings are weight noise that a closed
-loop amplifies (a gripper decision near 0.5 flips). Averaging the weights of several
-checkpoints along the trajectory (checkpoint averaging, Vaswani et al. 2017; stochastic
-weight averaging, Izmailov et al. 2018) removes much of that noise at no training cost.
+40K). Small weight changes flip closed-loop decisions: at 25K the mixture's probability
+of closing the gripper stayed below one half at the grasp, so it never grasped. Averaging
+the weights of several checkpoints along the trajectory (checkpoint averaging, Vaswani et
+al. 2017; stochastic weight averaging, Izmailov et al. 2018) removes much of that noise
+at no training cost (on that run: 60.7% to 76.0% over 3 seeds, last three checkpoints).
 
 The average is taken in float64 over every floating-point tensor of ``model.safetensors``;
 any other tensor (integer buffers) must be equal in all checkpoints. The checkpoints must
-come from one model (same policy type, architecture, inputs and normalisation): the
-config, the processors (their dataset statistics) and the training config are copied
-from the newest checkpoint after checking that the others agree. The result is an
+come from one model: their configs (policy type, architecture, inputs) and processors
+(the dataset statistics) must agree, and the newest checkpoint's files, its training
+config included, are copied beside the averaged weights. The result is an
 ordinary ``pretrained_model`` directory, which ``optimus-eval`` and ``from_pretrained``
 load as they load any checkpoint; ``averaged_from.json`` there records its sources.
 """

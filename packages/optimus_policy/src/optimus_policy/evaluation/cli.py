@@ -59,7 +59,8 @@ def load_policy(
         config.device = device
     if gripper_vote:
         config.gripper_vote_dim = -1  # every Optimus action space ends with the gripper
-    config.most_likely_mode = most_likely_mode
+    if most_likely_mode:
+        config.most_likely_mode = True
     policy = get_policy_class(config.type).from_pretrained(checkpoint, config=config)
     policy.eval()
     preprocessor, postprocessor = make_pre_post_processors(
@@ -138,14 +139,14 @@ def evaluate(args: argparse.Namespace) -> dict:
         env.close()
         variant = ", all steps" if getattr(config, "supervise_all_steps", False) else ""
         variant += ", gripper vote" if args.gripper_vote else ""
-        variant += ", most likely mode" if args.most_likely_mode else ""
+        variant += ", most likely mode" if config.most_likely_mode else ""
         averaged = resolve_checkpoint(args.policy) / "averaged_from.json"
         if averaged.is_file():  # written by optimus-average
             variant += f", {len(json.loads(averaged.read_text()))} checkpoints averaged"
         summaries.append(summarise(f"{config.type} ({config.preset}{variant})", results))
         report["policy"] = str(resolve_checkpoint(args.policy))
         report["gripper_vote"] = args.gripper_vote
-        report["most_likely_mode"] = args.most_likely_mode
+        report["most_likely_mode"] = config.most_likely_mode
         report["episode_results"] = [
             {"episode": r.episode_index, "seed": r.seed, "success": r.success, "steps": r.steps}
             for r in results
