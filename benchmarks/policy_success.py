@@ -217,9 +217,7 @@ def averaged_model(run: Path, last: int) -> Path:
         run_checkpoints,
     )
 
-    checkpoints = run_checkpoints(run)[-last:]
-    if len(checkpoints) < last:
-        raise SystemExit(f"{run} has {len(checkpoints)} checkpoints; --average-last {last}.")
+    checkpoints = run_checkpoints(run)[-last:]  # main() skips runs with fewer
     out = run / "averaged" / f"last{last}" / "pretrained_model"
     sources = [str(pretrained_dir(c)) for c in checkpoints]
     record = out / RECORD_FILE

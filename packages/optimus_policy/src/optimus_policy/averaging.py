@@ -82,11 +82,13 @@ def average_checkpoints(checkpoints: Sequence[Path], out: Path) -> Path:
                 "checkpoints of one run."
             )
     states = [load_file(source / MODEL_FILE) for source in sources]
+    if any(state.keys() != states[-1].keys() for state in states):
+        raise ValueError("The checkpoints hold different tensors: not the same model.")
     averaged = {}
     for key, reference in states[-1].items():
-        tensors = [state.get(key) for state in states]
-        if any(t is None or t.shape != reference.shape for t in tensors):
-            raise ValueError(f"Tensor {key!r} is missing or reshaped in some checkpoint.")
+        tensors = [state[key] for state in states]
+        if any(t.shape != reference.shape for t in tensors):
+            raise ValueError(f"Tensor {key!r} has another shape in some checkpoint.")
         if reference.is_floating_point():
             total = torch.stack([t.to(torch.float64) for t in tensors]).mean(0)
             averaged[key] = total.to(reference.dtype).contiguous()
@@ -94,8 +96,6 @@ def average_checkpoints(checkpoints: Sequence[Path], out: Path) -> Path:
             averaged[key] = reference
         else:
             raise ValueError(f"Non-float tensor {key!r} differs between checkpoints.")
-    if set().union(*states) != set(states[-1]):
-        raise ValueError("The checkpoints hold different tensors: not the same model.")
     if out.exists():
         shutil.rmtree(out)
     shutil.copytree(newest, out, ignore=shutil.ignore_patterns(MODEL_FILE))

@@ -140,11 +140,12 @@ def evaluate(args: argparse.Namespace) -> dict:
         variant = ", all steps" if getattr(config, "supervise_all_steps", False) else ""
         variant += ", gripper vote" if args.gripper_vote else ""
         variant += ", most likely mode" if config.most_likely_mode else ""
-        averaged = resolve_checkpoint(args.policy) / "averaged_from.json"
+        checkpoint = resolve_checkpoint(args.policy)
+        averaged = checkpoint / "averaged_from.json"
         if averaged.is_file():  # written by optimus-average
             variant += f", {len(json.loads(averaged.read_text()))} checkpoints averaged"
         summaries.append(summarise(f"{config.type} ({config.preset}{variant})", results))
-        report["policy"] = str(resolve_checkpoint(args.policy))
+        report["policy"] = str(checkpoint)
         report["gripper_vote"] = args.gripper_vote
         report["most_likely_mode"] = config.most_likely_mode
         report["episode_results"] = [
