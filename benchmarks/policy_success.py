@@ -2,7 +2,8 @@
 
     uv run python benchmarks/policy_success.py [--steps 40000] [--baseline-steps 10000]
         [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote [KIND ...]]
-        [--supervise-all-steps] [--average-last N] [--run KIND=TRAIN_OUTPUT_DIR ...]
+        [--supervise-all-steps] [--average-last N] [--ema-decay D] [--gmm-min-std S]
+        [--run KIND=TRAIN_OUTPUT_DIR ...]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
    generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.1, and
@@ -18,10 +19,15 @@
    example a resumed run), and the report records its saved training config.
    ``--supervise-all-steps`` adds a second Transformer-GMM, trained with the GMM loss on
    every window position (``supervise_all_steps``) instead of the paper's last one.
+   ``--ema-decay`` trains every policy with an exponential moving average of its weights
+   (``ema_decay``, common/ema), and ``--gmm-min-std`` raises the floor of the GMM scales
+   in training (``gmm_min_std``, the paper's 1e-4); both go into the run names.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
    from the same states (unless ``--no-expert``). ``--gripper-vote`` adds a second row
    per policy, evaluated with ``optimus-eval --gripper-vote``; ``--gripper-vote KIND ...``
    only for those types.
+   A run with an EMA gets two rows: acting with the average, and with the training
+   weights of the same checkpoint (``optimus-eval --no-ema``).
    ``--average-last N`` adds rows for the uniform average of each run's last N saved
    checkpoints (``optimus-average``; they are 5000 steps apart); a run with fewer
    checkpoints gets no such row, and the report lists it under ``averaging_skipped``.
@@ -48,20 +54,29 @@ SAVE_FREQ = 5000  # checkpoints, so a killed training resumes
 
 
 @dataclass(frozen=True)
-class Schedule:
-    """How the benchmark trains: the paper's batch and learning rate unless overridden."""
+class Recipe:
+    """How the benchmark trains: the paper's batch, schedule and loss unless overridden."""
 
     batch_size: int = 16
     lr: float | None = None  # None: the policy's default, 1e-4
     decay_steps: int | None = None  # None: the policy's default, 100K
+    gmm_min_std: float | None = None  # None: the policy's default, 1e-4
+    ema_decay: float | None = None  # None: no weight average
 
     @property
     def suffix(self) -> str:
-        """Run-name suffix; empty for the paper's schedule, so old runs are found again."""
+        """Run-name suffix; empty for the paper's recipe, so old runs are found again."""
         parts = [] if self.batch_size == 16 else [f"b{self.batch_size}"]
         parts += [] if self.lr is None else [f"lr{self.lr:g}"]
         parts += [] if self.decay_steps is None else [f"decay{self.decay_steps}"]
+        parts += [] if self.gmm_min_std is None else [f"minstd{self.gmm_min_std:g}"]
+        parts += [] if self.ema_decay is None else [f"ema{self.ema_decay:g}"]
         return "".join(f"_{p}" for p in parts)
+
+    def policy_flags(self) -> list[str]:
+        """LeRobot ``--policy.*`` flags for the fields that have no ``optimus train`` flag."""
+        flags = [] if self.gmm_min_std is None else [f"--policy.gmm_min_std={self.gmm_min_std}"]
+        return flags + ([] if self.ema_decay is None else [f"--policy.ema_decay={self.ema_decay}"])
 
 
 def dataset(demos: int, preset: str, action_noise: float, rotation_noise: float | None) -> Path:
@@ -92,14 +107,14 @@ def train(
     root: Path,
     preset: str,
     steps: int,
-    schedule: Schedule,
+    recipe: Recipe,
     device: str | None,
     all_steps: bool = False,
 ) -> Path:
     from optimus_policy.train import checkpoint_step, last_checkpoint
     from optimus_policy.train import main as train_main
 
-    name = f"{root.name}_{kind}_{preset}_{steps}{schedule.suffix}"
+    name = f"{root.name}_{kind}_{preset}_{steps}{recipe.suffix}"
     run = (RUNS / (name + ("_allsteps" if all_steps else ""))).resolve()
     checkpoint = last_checkpoint(run)
     if checkpoint is not None and checkpoint_step(checkpoint) >= steps:
@@ -130,13 +145,15 @@ def train(
         command += ["--device", device]
     if preset == "lowdim" and device in (None, "cpu"):
         command += ["--num-workers", "1"]  # leaves the other core to the trainer (README)
-    command += ["--batch-size", str(schedule.batch_size)]
-    if schedule.decay_steps is not None:
-        command += ["--decay-steps", str(schedule.decay_steps)]
-    if schedule.lr is not None:
-        command += ["--lr", str(schedule.lr)]
-    if all_steps:  # a LeRobot flag: optimus train passes what follows "--" through
-        command += ["--", "--policy.supervise_all_steps=true"]
+    command += ["--batch-size", str(recipe.batch_size)]
+    if recipe.decay_steps is not None:
+        command += ["--decay-steps", str(recipe.decay_steps)]
+    if recipe.lr is not None:
+        command += ["--lr", str(recipe.lr)]
+    # LeRobot flags: optimus train passes what follows "--" through.
+    lerobot_flags = recipe.policy_flags()
+    lerobot_flags += ["--policy.supervise_all_steps=true"] if all_steps else []
+    command += ["--", *lerobot_flags] if lerobot_flags else []
     if train_main(command) != 0:
         raise RuntimeError(f"Training {kind} failed; see its log above.")
     return run
@@ -150,6 +167,7 @@ def evaluate(
     expert: bool,
     device: str | None,
     gripper_vote: bool = False,
+    no_ema: bool = False,
 ):
     from optimus_policy.evaluation.cli import build_parser, evaluate
 
@@ -158,6 +176,7 @@ def evaluate(
     argv += ["--expert"] if expert else []
     argv += ["--device", device] if device else []
     argv += ["--gripper-vote"] if gripper_vote else []
+    argv += ["--no-ema"] if no_ema else []
     return evaluate(build_parser().parse_args(argv))["summaries"]
 
 
@@ -169,6 +188,7 @@ def evaluate_cached(
     device: str | None,
     gripper_vote: bool,
     average_last: int | None = None,
+    no_ema: bool = False,
 ) -> list[dict]:
     """:func:`evaluate` a run, reusing its saved result when nothing it depends on changed.
 
@@ -176,8 +196,9 @@ def evaluate_cached(
     episodes to the full horizon), so each policy's result is saved in its run directory
     as it finishes: a killed leaderboard resumes, and a run evaluated while another still
     trains is not evaluated again. The result is reused only for the same checkpoint
-    step, dataset, problems, seeds, gripper mode, averaging and episode limit. With
-    ``average_last`` the policy is the average of the run's last checkpoints.
+    step, dataset, problems, seeds, gripper mode, averaging, EMA use and episode limit.
+    With ``average_last`` the policy is the average of the run's last checkpoints; with
+    ``no_ema`` a run trained with an EMA acts with its training weights.
     """
     import gymnasium as gym
 
@@ -191,18 +212,20 @@ def evaluate_cached(
         "seeds": seeds,
         "gripper_vote": gripper_vote,
         "average_last": average_last,
+        "no_ema": no_ema,
         "max_episode_steps": gym.spec(dataset_env_kwargs(root)[0]).max_episode_steps,
     }
     name = ("vote" if gripper_vote else "sampled") + (f"_avg{average_last}" if average_last else "")
+    name += "_noema" if no_ema else ""
     path = run / "leaderboard_eval" / f"{name}.json"
     if path.exists():
         saved = json.loads(path.read_text())
-        # Results saved before averaging existed are of the plain last checkpoint.
-        if {"average_last": None} | saved["key"] == key:
+        # Results saved before averaging and EMAs existed are of the plain last checkpoint.
+        if {"average_last": None, "no_ema": False} | saved["key"] == key:
             print(f"Reusing {path} (same checkpoint, problems and horizon).", flush=True)
             return saved["summaries"]
     policy = averaged_model(run, average_last) if average_last else run
-    summaries = evaluate(policy, root, episodes, seeds, False, device, gripper_vote)
+    summaries = evaluate(policy, root, episodes, seeds, False, device, gripper_vote, no_ema)
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps({"key": key, "summaries": summaries}, indent=2))
     return summaries
@@ -240,6 +263,8 @@ def training_record(run: Path) -> dict:
         "batch_size": config["batch_size"],
         "lr": config["optimizer"]["lr"],
         "scheduler": config["scheduler"],
+        "gmm_min_std": config["policy"].get("gmm_min_std"),
+        "ema_decay": config["policy"].get("ema_decay"),
     }
 
 
@@ -318,6 +343,12 @@ def main() -> int:
         help="also evaluate the average of each run's last N checkpoints",
     )
     parser.add_argument(
+        "--ema-decay", type=float, default=None, help="train with a weight EMA (e.g. 0.9999)"
+    )
+    parser.add_argument(
+        "--gmm-min-std", type=float, default=None, help="GMM scale floor in training (1e-4)"
+    )
+    parser.add_argument(
         "--no-expert", action="store_true", help="no TAMP expert row (another table has it)"
     )
     parser.add_argument("--device", default=None)
@@ -335,7 +366,7 @@ def main() -> int:
     if unused := sorted(voting - set(args.policies)):
         raise SystemExit(f"--gripper-vote names {unused}, which --policies leaves out.")
     training, skipped = {}, []
-    schedule = Schedule(args.batch_size, args.lr, args.decay_steps)
+    recipe = Recipe(args.batch_size, args.lr, args.decay_steps, args.gmm_min_std, args.ema_decay)
     entries = [(kind, False) for kind in args.policies]
     if args.supervise_all_steps:
         if POLICIES[0] not in args.policies:
@@ -344,9 +375,10 @@ def main() -> int:
     for kind, all_steps in entries:
         steps = args.steps if kind == POLICIES[0] else args.baseline_steps
         run = (None if all_steps else given.get(kind)) or train(
-            kind, root, args.preset, steps, schedule, args.device, all_steps
+            kind, root, args.preset, steps, recipe, args.device, all_steps
         )
-        training[kind + (" (all steps)" if all_steps else "")] = training_record(run)
+        record = training_record(run)
+        training[kind + (" (all steps)" if all_steps else "")] = record
         averages: tuple[int | None, ...] = (None,)
         if args.average_last:
             from optimus_policy.averaging import run_checkpoints
@@ -356,11 +388,13 @@ def main() -> int:
             else:
                 skipped.append(run.name)
                 print(f"{run.name}: fewer than {args.average_last} checkpoints, not averaged.")
+        weights = (False, True) if record["ema_decay"] is not None else (False,)
         for average in averages:
             for vote in (False, True) if kind in voting else (False,):
-                summaries += evaluate_cached(
-                    run, root, args.episodes, args.seeds, args.device, vote, average
-                )
+                for no_ema in weights:
+                    summaries += evaluate_cached(
+                        run, root, args.episodes, args.seeds, args.device, vote, average, no_ema
+                    )
         print(json.dumps(summaries, indent=1), flush=True)  # so far, in case a later one fails
     if not args.no_expert:
         summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
@@ -395,6 +429,8 @@ def main() -> int:
         + "; ".join(
             f"{k} {t['steps']} steps at batch {t['batch_size']}, learning rate {t['lr']:g} "
             f"decayed over {t['scheduler']['decay_steps']} steps"
+            + ("" if t["gmm_min_std"] in (None, 1e-4) else f", GMM scale floor {t['gmm_min_std']}")
+            + ("" if t["ema_decay"] is None else f", weight EMA {t['ema_decay']:g}")
             for k, t in training.items()
         )
         + "\n\n"

@@ -26,6 +26,7 @@ class OptimusBCMLPPolicy(OptimusPolicy):
             width = hidden
         self.mlp = nn.Sequential(*layers)
         self.head = GMMHead(width, config.action_dim, config.gmm_modes, config.gmm_min_std)
+        self.init_weight_average()
 
     def reset(self) -> None:
         """Stateless: nothing to forget between episodes."""

@@ -27,6 +27,7 @@ class OptimusBCRNNPolicy(OptimusPolicy):
         )
         self._hidden: tuple[torch.Tensor, torch.Tensor] | None = None
         self._steps = 0
+        self.init_weight_average()
 
     def reset(self) -> None:
         self._hidden, self._steps = None, 0

@@ -45,6 +45,7 @@ class OptimusBeTPolicy(OptimusPolicy):
             )
         self.register_buffer("bin_centres", centres)
         self._window = FrameWindow(config.context_length)
+        self.init_weight_average()
 
     def reset(self) -> None:
         self._window.clear()

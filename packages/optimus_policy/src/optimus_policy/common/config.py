@@ -76,6 +76,12 @@ class OptimusPolicyConfig(PreTrainedConfig):
     # Evaluation acts with the highest-weight mode (BeT: the most probable bin) instead of
     # sampling one by its weight, as robomimic does. Deterministic; opt-in.
     most_likely_mode: bool = False
+    # An exponential moving average of the weights, updated after every optimiser step;
+    # evaluation acts with it (common/ema). E.g. 0.9999; None = off, as in the paper.
+    ema_decay: float | None = None
+    # With an EMA, False acts with the training weights instead (to compare the two on one
+    # checkpoint).
+    act_with_ema: bool = True
     # Rollouts encode only the newest frame and reuse the window's earlier tokens.
     cache_rollout_tokens: bool = True
     # "bfloat16" / "float16" / "float32"; None picks bfloat16 on CUDA, float32 elsewhere.
@@ -121,6 +127,11 @@ class OptimusPolicyConfig(PreTrainedConfig):
             raise ValueError(f"dtype must be bfloat16, float16 or float32, got {self.dtype!r}.")
         if not self.normalization_std_floor > 0:
             raise ValueError("normalization_std_floor must be positive.")
+        if self.ema_decay is not None and not 0.0 < self.ema_decay < 1.0:
+            raise ValueError(
+                f"ema_decay must be in (0, 1) or None (off), got {self.ema_decay!r}; "
+                "0.9999 averages over roughly the last 10K steps."
+            )
         if self.context_length < 1:
             raise ValueError("context_length must be at least 1.")
         if self.gripper_vote_dim is not None and not isinstance(self.gripper_vote_dim, int):

@@ -43,7 +43,7 @@ class VisualEncoder(nn.Module):
         super().__init__()
         resnet = torchvision.models.resnet18(weights=None)
         self.trunk = nn.Sequential(*list(resnet.children())[:-2])
-        self.register_state_dict_post_hook(_contiguous_state)
+        self.register_state_dict_post_hook(contiguous_state)
         with torch.no_grad():
             channels, height, width = self.trunk(torch.zeros(1, 3, *image_size)).shape[1:]
         self.pool = SpatialSoftmax(channels, height, width, num_keypoints)
@@ -71,8 +71,9 @@ class VisualEncoder(nn.Module):
         return self.project(self.pool(features))
 
 
-def _contiguous_state(module, state_dict, prefix, local_metadata) -> None:
-    """Saved weights are contiguous whatever the mode (safetensors requires it)."""
+def contiguous_state(module, state_dict, prefix, local_metadata) -> None:
+    """A state-dict post hook: saved weights are contiguous whatever their layout in
+    memory (safetensors requires it)."""
     for key, value in state_dict.items():
         if key.startswith(prefix) and isinstance(value, torch.Tensor):
             state_dict[key] = value.contiguous()

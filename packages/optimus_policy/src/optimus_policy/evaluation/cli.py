@@ -11,7 +11,9 @@ OPTIMUS-versus-TAMP comparison). ``--gripper-vote`` decides the gripper (the las
 dimension of every Optimus env) by the policy's whole predicted distribution instead of
 the sampled mode (``gripper_vote_dim``, common/gmm); ``--most-likely-mode`` acts with the
 highest-weight mode instead of a sampled one (``most_likely_mode``). Without either the
-protocol is the paper's. Needs ``optimus-policy[sim]``.
+protocol is the paper's. A policy trained with ``ema_decay`` acts with its weights' moving
+average (common/ema); ``--no-ema`` acts with its training weights instead, to compare the
+two on one checkpoint. Needs ``optimus-policy[sim]``.
 """
 
 from __future__ import annotations
@@ -46,7 +48,11 @@ def resolve_checkpoint(path: Path) -> Path:
 
 
 def load_policy(
-    path: Path, device: str | None, gripper_vote: bool = False, most_likely_mode: bool = False
+    path: Path,
+    device: str | None,
+    gripper_vote: bool = False,
+    most_likely_mode: bool = False,
+    no_ema: bool = False,
 ):
     from lerobot.configs import PreTrainedConfig
     from lerobot.policies.factory import get_policy_class, make_pre_post_processors
@@ -61,6 +67,10 @@ def load_policy(
         config.gripper_vote_dim = -1  # every Optimus action space ends with the gripper
     if most_likely_mode:
         config.most_likely_mode = True
+    if no_ema:
+        if config.ema_decay is None:
+            raise ValueError(f"--no-ema: {checkpoint} was trained without an EMA of its weights.")
+        config.act_with_ema = False
     policy = get_policy_class(config.type).from_pretrained(checkpoint, config=config)
     policy.eval()
     preprocessor, postprocessor = make_pre_post_processors(
@@ -113,7 +123,7 @@ def evaluate(args: argparse.Namespace) -> dict:
     summaries: list[Summary] = []
     if args.policy is not None:
         policy, preprocessor, postprocessor, config = load_policy(
-            args.policy, args.device, args.gripper_vote, args.most_likely_mode
+            args.policy, args.device, args.gripper_vote, args.most_likely_mode, args.no_ema
         )
         env = _make_env(env_id, env_kwargs, args.videos)
         check_policy_fits_env(config.input_features, env.observation_space, env_id)
@@ -140,6 +150,8 @@ def evaluate(args: argparse.Namespace) -> dict:
         variant = ", all steps" if getattr(config, "supervise_all_steps", False) else ""
         variant += ", gripper vote" if args.gripper_vote else ""
         variant += ", most likely mode" if config.most_likely_mode else ""
+        if config.ema_decay is not None:
+            variant += f", EMA {config.ema_decay:g}" if config.act_with_ema else ", no EMA"
         checkpoint = resolve_checkpoint(args.policy)
         averaged = checkpoint / "averaged_from.json"
         if averaged.is_file():  # written by optimus-average
@@ -148,6 +160,7 @@ def evaluate(args: argparse.Namespace) -> dict:
         report["policy"] = str(checkpoint)
         report["gripper_vote"] = args.gripper_vote
         report["most_likely_mode"] = config.most_likely_mode
+        report["ema_decay"] = config.ema_decay if config.act_with_ema else None
         report["episode_results"] = [
             {"episode": r.episode_index, "seed": r.seed, "success": r.success, "steps": r.steps}
             for r in results
@@ -197,6 +210,11 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         "--most-likely-mode",
         action="store_true",
         help="act with the highest-weight mode (BeT: bin) instead of sampling one",
+    )
+    parser.add_argument(
+        "--no-ema",
+        action="store_true",
+        help="a policy trained with ema_decay acts with its training weights, not the average",
     )
     parser.add_argument("--videos", action="store_true", help="mp4 of every first-seed episode")
     parser.add_argument("--device", default=None)

@@ -36,6 +36,7 @@ class OptimusTransformerGMMPolicy(OptimusPolicy):
         )
         init_gpt_weights(self.head)
         self._window = FrameWindow(config.context_length)
+        self.init_weight_average()
 
     def reset(self) -> None:
         """Forget the rollout window (call at every episode start)."""
