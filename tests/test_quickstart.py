@@ -27,7 +27,9 @@ def test_quickstart_runs_datagen_training_and_evaluation(tmp_path, capsys):
 
     report = json.loads((tmp_path / "eval" / "eval.json").read_text())
     names = [s["name"] for s in report["summaries"]]
-    assert names == ["optimus_transformer_gmm (lowdim)", "TAMP expert"]
+    assert names == ["optimus_transformer_gmm (lowdim, EMA 0.9999)", "TAMP expert"]
+    config = json.loads((checkpoint / "config.json").read_text())
+    assert config["gmm_min_std"] == 0.01 and config["ema_decay"] == 0.9999
     assert report["summaries"][1]["success_mean"] == 1.0
     out = capsys.readouterr().out
     assert "kept (requested)" in out and "TAMP expert" in out and "latency per action" in out

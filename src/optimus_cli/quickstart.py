@@ -4,8 +4,13 @@
 
 1. a TAMP expert video (``rollout/``);
 2. ``--num-demos`` TAMP demonstrations into a LeRobot dataset (``dataset/``; state-only
-   for the ``lowdim`` preset, with cameras otherwise);
-3. ``lerobot-train`` of ``optimus_transformer_gmm`` for ``--steps`` (``train/``);
+   for the ``lowdim`` preset, with cameras otherwise), with ``--action-noise`` on the
+   executed actions (0.1, and 0.02 on rotations) so the demos show corrections;
+3. ``lerobot-train`` of ``optimus_transformer_gmm`` for ``--steps`` (``train/``), with the
+   GMM scale floor at ``--gmm-min-std`` (0.01; the paper's is 1e-4) and acting with an
+   EMA of the weights (``--ema-decay``, 0.9999): on the Stack leaderboard this recipe
+   lifted the policy far above the paper's exact one (``benchmarks/results``);
+   ``--paper-recipe`` trains the paper's instead;
 4. ``optimus-eval`` of the policy and of the TAMP expert on the dataset's validation
    problems (``eval/``), ending in one table.
 
@@ -28,6 +33,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="lowdim", choices=("lowdim", "30M", "100M"))
     parser.add_argument("--device", default=None, help="cuda or cpu (default: cuda if present)")
     parser.add_argument("--workers", type=int, default=2, help="data-generation processes")
+    parser.add_argument("--action-noise", type=float, default=0.1, help="demo action noise std")
+    parser.add_argument(
+        "--action-noise-rotation", type=float, default=0.02, help="its std on rotations"
+    )
+    parser.add_argument("--gmm-min-std", type=float, default=0.01, help="GMM scale floor")
+    parser.add_argument("--ema-decay", type=float, default=0.9999, help="weight EMA decay")
+    parser.add_argument(
+        "--paper-recipe",
+        action="store_true",
+        help="the paper's GMM floor (1e-4) and no weight EMA, instead of the two above",
+    )
     parser.add_argument("--eval-seeds", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/quickstart"))
@@ -54,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             workers=args.workers,
             camera_names=cameras,
+            action_noise=args.action_noise,
+            action_noise_rotation=args.action_noise_rotation,
         )
     )
     print(summary.table())
@@ -125,6 +143,9 @@ def _train(train: Path, dataset: Path, args: argparse.Namespace) -> int:
     ]
     if args.device:
         command += ["--device", args.device]
+    if not args.paper_recipe:  # LeRobot flags, passed through by optimus train
+        command += ["--", f"--policy.gmm_min_std={args.gmm_min_std}"]
+        command += [f"--policy.ema_decay={args.ema_decay}"]
     return train_main(command)
 
 
