@@ -60,3 +60,16 @@ def write_dataset(
         dataset.save_episode(parallel_encoding=False)
     dataset.finalize()
     return root
+
+
+def train_lowdim_run(tmp_path: Path, *flags: str) -> Path:
+    """Two ``optimus train`` steps of the lowdim Transformer-GMM on a fresh 3-episode
+    dataset, on the CPU; ``flags`` go after the defaults (``--`` then LeRobot's)."""
+    from optimus_policy.train import main as train_main
+
+    data = write_dataset(tmp_path / "data", episodes=3, length=16)
+    run = tmp_path / "run"
+    argv = ["--dataset", str(data), "--repo-id", "test/synthetic", "--out", str(run)]
+    argv += ["--preset", "lowdim", "--steps", "2", "--num-workers", "0", "--device", "cpu"]
+    assert train_main([*argv, *flags]) == 0
+    return run

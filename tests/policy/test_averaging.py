@@ -9,7 +9,7 @@ from safetensors.torch import load_file, save_file
 from optimus_policy.averaging import average_checkpoints
 
 from .conftest import make_policy
-from .synthetic import write_dataset
+from .synthetic import train_lowdim_run
 
 
 def _saved(tmp_path, name, seed, **overrides):
@@ -23,13 +23,8 @@ def test_a_real_run_averages_into_a_loadable_policy(tmp_path):
     """Two checkpoints of one lerobot-train run, averaged through ``optimus average``."""
     from optimus_cli.main import main as optimus_main
     from optimus_policy.evaluation.cli import load_policy
-    from optimus_policy.train import main as train_main
 
-    data = write_dataset(tmp_path / "data", episodes=3, length=16)
-    run = tmp_path / "run"
-    argv = ["--dataset", str(data), "--repo-id", "test/synthetic", "--out", str(run)]
-    argv += ["--preset", "lowdim", "--steps", "2", "--save-freq", "1", "--num-workers", "0"]
-    assert train_main([*argv, "--device", "cpu"]) == 0
+    run = train_lowdim_run(tmp_path, "--save-freq", "1")
     assert optimus_main(["average", "--run", str(run), "--last", "2"]) == 0
     out = run / "averaged" / "last2" / "pretrained_model"
     sources = [run / "checkpoints" / s / "pretrained_model" for s in ("000001", "000002")]

@@ -7,7 +7,7 @@ from safetensors.torch import load_file
 from optimus_policy.common.ema import WeightEMA
 
 from .conftest import POLICIES, lowdim_rollout_policy, make_policy, training_batch
-from .synthetic import write_dataset
+from .synthetic import train_lowdim_run
 
 
 def _train_steps(policy, steps: int, seed: int = 0) -> None:
@@ -134,13 +134,8 @@ def test_camera_policies_act_in_channels_last_and_save_and_train_contiguously(tm
 
 def test_lerobot_train_saves_the_average_and_evaluation_loads_it(tmp_path):
     from optimus_policy.evaluation.cli import load_policy
-    from optimus_policy.train import main as train_main
 
-    data = write_dataset(tmp_path / "data", episodes=3, length=16)
-    run = tmp_path / "run"
-    argv = ["--dataset", str(data), "--repo-id", "test/synthetic", "--out", str(run)]
-    argv += ["--preset", "lowdim", "--steps", "2", "--num-workers", "0", "--device", "cpu"]
-    assert train_main([*argv, "--", "--policy.ema_decay=0.9"]) == 0
+    run = train_lowdim_run(tmp_path, "--", "--policy.ema_decay=0.9")
     checkpoint = run / "checkpoints" / "last" / "pretrained_model"
     state = load_file(checkpoint / "model.safetensors")
     assert float(state["ema.updates"]) == 2  # lerobot-train called update() per step
