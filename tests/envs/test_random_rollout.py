@@ -47,8 +47,10 @@ def test_random_rollout_stays_physical(env_id):
         for obj in e.oracle().objects:
             x, y, z = obj.pose.position
             lowest = z - obj.geometry.vertical_extent(obj.pose.rotation_matrix())[0]
-            if abs(x - cx) < hx and abs(y - cy) < hy:  # Not tunnelled through the top...
-                assert z > TABLE_TOP_Z, f"{obj.name} is under the table top"
+            # Not tunnelled through the top... (the lowest point, not the origin: a basket's
+            # origin is at its base, which a push sinks a millimetre or two into the top)
+            if abs(x - cx) < hx and abs(y - cy) < hy:
+                assert lowest > TABLE_TOP_Z - MAX_PENETRATION, f"{obj.name} is under the top"
             assert lowest > -MAX_PENETRATION, f"{obj.name} fell through the floor"  # ...or floor.
         if terminated or truncated:
             obs, _ = env.reset()
