@@ -8,9 +8,10 @@
    executed actions (0.1, and 0.02 on rotations) so the demos show corrections;
 3. ``lerobot-train`` of ``optimus_transformer_gmm`` for ``--steps`` (``train/``), with the
    GMM scale floor at ``--gmm-min-std`` (0.01; the paper's is 1e-4) and acting with an
-   EMA of the weights (``--ema-decay``, 0.9999): on the Stack leaderboard this recipe
-   lifted the policy far above the paper's exact one (``benchmarks/results``);
-   ``--paper-recipe`` trains the paper's instead;
+   EMA of the weights (``--ema-decay``, 0.9999). On 1000 Stack demos the floor took the
+   policy from 60.7% to 97.3% after 40K steps, and the EMA lifted it from 64% to 88% at
+   10K steps (though not at 40K; ``benchmarks/results``). ``--paper-recipe`` trains the
+   paper's instead;
 4. ``optimus-eval`` of the policy and of the TAMP expert on the dataset's validation
    problems (``eval/``), ending in one table.
 

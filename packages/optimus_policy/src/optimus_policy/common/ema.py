@@ -7,6 +7,12 @@ continuous form of that average (Polyak and Juditsky 1992; diffusion policy and 
 image generators act with one): after every optimiser step the average moves towards
 the new weights by ``1 - decay``, so it covers the last ``~1 / (1 - decay)`` steps.
 
+Measured on Stack (lowdim Transformer-GMM, ``gmm_min_std=0.01``, decay 0.9999, one
+run): acting with the average lifted success from 64% to 88% at 10K steps (50 problems,
+one seed), but lowered it from 97.3% to 85.3% at 40K (three seeds). Whether it pays
+depends on where training is, so ``optimus-eval --no-ema`` scores the training weights
+of the same checkpoint.
+
 How it fits LeRobot without a custom training loop: ``lerobot-train`` calls
 ``policy.update()`` after every optimiser step, where the policy folds its weights in.
 The averages are buffers of the policy's ``ema`` submodule, so ``model.safetensors``
