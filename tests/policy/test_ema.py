@@ -147,3 +147,22 @@ def test_lerobot_train_saves_the_average_and_evaluation_loads_it(tmp_path):
     for key in averaged:
         name = key.removeprefix("ema.").replace("__", ".")
         assert torch.equal(parameters[name], state[key]), name
+
+    trained, _, _, config = load_policy(checkpoint, "cpu", no_ema=True)  # optimus-eval --no-ema
+    assert config.act_with_ema is False
+    parameters = dict(trained.named_parameters())
+    for key in averaged:
+        name = key.removeprefix("ema.").replace("__", ".")
+        assert torch.equal(parameters[name], state[name]), name
+    assert any(
+        not torch.equal(state[k], state[k.removeprefix("ema.").replace("__", ".")])
+        for k in averaged
+    )
+
+
+def test_no_ema_is_refused_for_a_policy_trained_without_one(tmp_path):
+    from optimus_policy.evaluation.cli import load_policy
+
+    make_policy(preset="lowdim").save_pretrained(tmp_path / "plain")
+    with pytest.raises(ValueError, match="without an EMA"):
+        load_policy(tmp_path / "plain", "cpu", no_ema=True)
