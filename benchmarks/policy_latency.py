@@ -5,8 +5,10 @@
 For each preset (``30M``, ``100M``, ``lowdim``) the Transformer-GMM acts on a realistic
 observation (two 84x84 cameras and proprioception, or state only for ``lowdim``) with
 ``cache_rollout_tokens`` on (encode only the new frame) and off (re-encode the window,
-robomimic's way). Latency is the median over steady-state actions of ``select_action``,
-eager fp32, two CPU threads (or CUDA). ``--compile`` adds the opt-in compiled path
+robomimic's way), and on the CPU the cached camera presets once more with the eager
+ResNet trunk instead of the packed one (``pack_cpu_encoders``), its peer. Latency is the
+median over steady-state actions of ``select_action``, eager fp32, two CPU threads (or
+CUDA). ``--compile`` adds the opt-in compiled path
 (``torch.compile`` with freezing) for ``30M``. In the same run, the TAMP expert's compute
 per action (its up-front plan plus control, divided by its actions) on Optimus/Stack-v0,
 as in the paper's timing table. Writes ``benchmarks/results/policy_latency.{json,md}``.
@@ -38,7 +40,7 @@ def _features(cameras: bool) -> dict[str, PolicyFeature]:
     return features
 
 
-def _policy(preset: str, device: str, cached: bool):
+def _policy(preset: str, device: str, cached: bool, packed: bool = True):
     from optimus_policy.transformer_gmm.configuration_transformer_gmm import (
         OptimusTransformerGMMConfig,
     )
@@ -48,6 +50,7 @@ def _policy(preset: str, device: str, cached: bool):
         preset=preset,
         device=device,
         cache_rollout_tokens=cached,
+        pack_cpu_encoders=packed,
         input_features=_features(preset != "lowdim"),
         output_features={"action": PolicyFeature(FeatureType.ACTION, (7,))},
     )
@@ -108,11 +111,23 @@ def main() -> int:
     torch.set_num_threads(args.threads)
     rows = []
     for preset in ("30M", "100M", "lowdim"):
-        for cached in (True, False):
-            name = f"{preset} {'cached' if cached else 'naive'}"
-            result = measure(_policy(preset, args.device, cached), args.device, args.actions, 20)
+        # The eager-trunk row is the peer of the packed one (common/packed_trunk).
+        variants = [("cached", True, True), ("naive", False, True)]
+        if preset != "lowdim" and args.device == "cpu":
+            variants.insert(1, ("cached, eager trunk", True, False))
+        for label, cached, packed in variants:
+            name = f"{preset} {label}"
+            policy = _policy(preset, args.device, cached, packed)
+            result = measure(policy, args.device, args.actions, 20)
             rows.append(
-                {"name": name, "preset": preset, "cached": cached, "compiled": False} | result
+                {
+                    "name": name,
+                    "preset": preset,
+                    "cached": cached,
+                    "packed_trunk": packed and preset != "lowdim" and args.device == "cpu",
+                    "compiled": False,
+                }
+                | result
             )
             print(name, result, flush=True)
     if args.compile:
@@ -141,11 +156,17 @@ def main() -> int:
         p: by_name[f"{p} naive"]["median_ms"] / by_name[f"{p} cached"]["median_ms"]
         for p in ("30M", "100M", "lowdim")
     }
+    packing_gains = {
+        p: by_name[f"{p} cached, eager trunk"]["median_ms"] / by_name[f"{p} cached"]["median_ms"]
+        for p in ("30M", "100M")
+        if f"{p} cached, eager trunk" in by_name
+    }
     report = {
         "device": args.device,
         "threads": args.threads,
         "rows": rows,
         "naive_over_cached": ratios,
+        "eager_trunk_over_packed": packing_gains,
         "tamp_expert_per_action_ms": expert["median_ms"],
         "paper_gpu_ms": PAPER_GPU_MS,
     }
@@ -172,6 +193,12 @@ def main() -> int:
         + ", ".join(f"{p} {r:.2f}x" for p, r in ratios.items())
         + f" (target >= 2.5x for 30M). The paper's policy: {PAPER_GPU_MS:.0f} ms on an RTX 3090.",
     ]
+    if packing_gains:
+        lines.append(
+            "Eager trunk / packed trunk (BatchNorm folded, oneDNN pre-packed weights): "
+            + ", ".join(f"{p} {r:.2f}x" for p, r in packing_gains.items())
+            + "."
+        )
     markdown = "\n".join(lines) + "\n"
     (args.out / f"policy_latency{suffix}.md").write_text(markdown)
     print(markdown)

@@ -84,6 +84,10 @@ class OptimusPolicyConfig(PreTrainedConfig):
     act_with_ema: bool = True
     # Rollouts encode only the newest frame and reuse the window's earlier tokens.
     cache_rollout_tokens: bool = True
+    # Acting on a CPU, the camera trunks run with BatchNorm folded and their weights
+    # pre-packed for oneDNN (common/packed_trunk): the same outputs, faster. Training and
+    # other devices always use the eager trunk.
+    pack_cpu_encoders: bool = True
     # "bfloat16" / "float16" / "float32"; None picks bfloat16 on CUDA, float32 elsewhere.
     dtype: str | None = None
 

@@ -27,7 +27,10 @@ class ObservationFeatures(nn.Module):
             self.encoders = nn.ModuleDict(
                 {
                     key.replace(".", "_"): VisualEncoder(
-                        size, config.num_keypoints, config.image_feature_dim
+                        size,
+                        config.num_keypoints,
+                        config.image_feature_dim,
+                        pack_for_cpu=config.pack_cpu_encoders,
                     )
                     for key in self.camera_keys
                 }

@@ -11,6 +11,8 @@ import torch
 import torchvision
 from torch import nn
 
+from optimus_policy.common.packed_trunk import PackedTrunk, packing_supported
+
 
 class SpatialSoftmax(nn.Module):
     """Keypoints from a feature map: the softmax-weighted mean x, y of learned channels.
@@ -37,13 +39,29 @@ class SpatialSoftmax(nn.Module):
 
 
 class VisualEncoder(nn.Module):
-    """One camera: ResNet-18 trunk -> SpatialSoftmax(32) -> Linear to ``feature_dim``."""
+    """One camera: ResNet-18 trunk -> SpatialSoftmax(32) -> Linear to ``feature_dim``.
 
-    def __init__(self, image_size: tuple[int, int], num_keypoints: int = 32, feature_dim: int = 64):
+    With ``pack_for_cpu`` (and a PyTorch build with oneDNN), acting on a CPU runs the
+    trunk through a :class:`PackedTrunk`: BatchNorm folded into the convolutions and the
+    weights pre-packed, the same features about 1.5x faster at batch size one.
+    """
+
+    def __init__(
+        self,
+        image_size: tuple[int, int],
+        num_keypoints: int = 32,
+        feature_dim: int = 64,
+        pack_for_cpu: bool = True,
+    ):
         super().__init__()
         resnet = torchvision.models.resnet18(weights=None)
         self.trunk = nn.Sequential(*list(resnet.children())[:-2])
         self.register_state_dict_post_hook(contiguous_state)
+        self.packed_trunk: PackedTrunk | None = None
+        if pack_for_cpu and packing_supported():
+            PackedTrunk.check_structure(self.trunk)
+            self.packed_trunk = PackedTrunk()
+            self.register_load_state_dict_post_hook(drop_packed_plans)
         with torch.no_grad():
             channels, height, width = self.trunk(torch.zeros(1, 3, *image_size)).shape[1:]
         self.pool = SpatialSoftmax(channels, height, width, num_keypoints)
@@ -60,6 +78,8 @@ class VisualEncoder(nn.Module):
         """
         super().train(mode)
         self.trunk.to(memory_format=self._memory_format())
+        if self.packed_trunk is not None:
+            self.packed_trunk.clear()
         return self
 
     def _memory_format(self) -> torch.memory_format:
@@ -67,8 +87,31 @@ class VisualEncoder(nn.Module):
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         """``(N, 3, H, W)`` in [0, 1] -> ``(N, feature_dim)``."""
-        features = self.trunk(images.contiguous(memory_format=self._memory_format()))
+        if self._acting_packed(images):
+            features = self.packed_trunk(self.trunk, images)
+        else:
+            features = self.trunk(images.contiguous(memory_format=self._memory_format()))
         return self.project(self.pool(features))
+
+    def _acting_packed(self, images: torch.Tensor) -> bool:
+        # The plan has no backward and folds BatchNorm's running statistics: eval only.
+        # Under torch.compile, Inductor's own freezing packs the trunk; under autocast the
+        # eager trunk runs in the autocast dtype, which the float32 plan would ignore.
+        return (
+            self.packed_trunk is not None
+            and not self.training
+            and not torch.is_grad_enabled()
+            and not torch.compiler.is_compiling()
+            and not torch.is_autocast_enabled("cpu")
+            and images.device.type == "cpu"
+            and images.dtype == torch.float32
+            and self.trunk[0].weight.device.type == "cpu"
+        )
+
+
+def drop_packed_plans(module: VisualEncoder, incompatible_keys) -> None:
+    """A load-state-dict post hook: loading (``assign=True`` included) re-packs."""
+    module.packed_trunk.clear()
 
 
 def contiguous_state(module, state_dict, prefix, local_metadata) -> None:

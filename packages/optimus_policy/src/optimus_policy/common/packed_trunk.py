@@ -1,0 +1,209 @@
+"""A CPU inference plan for the ResNet-18 camera trunk: BatchNorm folded, weights pre-packed.
+
+At batch size one, PyTorch's eager convolution is slow on a CPU for two reasons. For the
+small feature maps of a 76x76 crop (layers 3 and 4 are 5x5 and 3x3), its dispatch
+heuristic picks the im2col fallback (``_slow_conv2d_forward``) over oneDNN; and where it
+does pick oneDNN, it reorders the weights into oneDNN's blocked layout on every call.
+This plan does, once per set of weights, what Inductor's weight freezing does at compile
+time, in eager mode: fold each BatchNorm into its convolution
+(:func:`torch.nn.utils.fusion.fuse_conv_bn_weights`), pre-pack the folded weights for
+the input shape (``mkldnn::_reorder_convolution_weight``), and run every convolution
+through oneDNN with its ReLU, and each block's residual add, fused
+(``mkldnn::_convolution_pointwise``). On this 2-core CPU it runs one 76x76 camera in
+about 6.1 ms against 9.1 ms for the channels_last eager trunk
+(``benchmarks/policy_latency.py`` measures the whole policy both ways).
+
+PyTorch has no public eager API for pre-packed oneDNN convolutions (TorchScript's
+``optimize_for_inference`` is deprecated and was slower here, 9.3 ms), so this uses the
+``torch.ops.mkldnn`` operators that Inductor itself emits; :func:`packing_supported`
+says whether this build has them. Outputs match the eager trunk to float32 rounding.
+
+The plan is only for acting: :class:`~optimus_policy.common.vision.VisualEncoder` uses
+it in eval mode with gradients off, and falls back to the eager trunk otherwise. It
+watches its source tensors (identity, storage and version counter), so weights that
+change in place, are reassigned, or are swapped for their EMA are re-packed before the
+next call, never used stale.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+from torch.nn.utils.fusion import fuse_conv_bn_weights
+from torchvision.models.resnet import BasicBlock
+
+
+def packing_supported() -> bool:
+    """Whether this PyTorch build has the oneDNN operators the plan runs on."""
+    if not torch.backends.mkldnn.is_available():
+        return False
+    try:
+        torch.ops.mkldnn._convolution_pointwise_.binary  # noqa: B018
+        torch.ops.mkldnn._reorder_convolution_weight  # noqa: B018
+    except (AttributeError, RuntimeError):
+        return False
+    return True
+
+
+@dataclass(frozen=True)
+class _PackedConv:
+    """One convolution with its BatchNorm folded in and its weight in oneDNN's layout."""
+
+    weight: torch.Tensor
+    bias: torch.Tensor
+    padding: tuple[int, ...]
+    stride: tuple[int, ...]
+    dilation: tuple[int, ...]
+    groups: int
+
+    @classmethod
+    def fold(cls, conv: nn.Conv2d, norm: nn.BatchNorm2d, input_shape: torch.Size) -> _PackedConv:
+        weight, bias = fuse_conv_bn_weights(
+            conv.weight,
+            conv.bias,
+            norm.running_mean,
+            norm.running_var,
+            norm.eps,
+            norm.weight,
+            norm.bias,
+        )
+        geometry = (tuple(conv.padding), tuple(conv.stride), tuple(conv.dilation), conv.groups)
+        packed = torch.ops.mkldnn._reorder_convolution_weight(
+            weight.detach(), *geometry, list(input_shape)
+        )
+        return cls(packed, bias.detach(), *geometry)
+
+    def __call__(self, x: torch.Tensor, activation: str) -> torch.Tensor:
+        return torch.ops.mkldnn._convolution_pointwise(
+            x, self.weight, self.bias, *self._geometry(), activation, [], ""
+        )
+
+    def add_relu_(self, x: torch.Tensor, residual: torch.Tensor) -> torch.Tensor:
+        """``relu(conv(x) + residual)`` in one oneDNN call, written into ``residual``.
+
+        In place because the out-of-place form first copies ``residual`` (about 0.15 ms
+        a camera); every residual here is an intermediate of the plan, dead afterwards.
+        """
+        return torch.ops.mkldnn._convolution_pointwise_.binary(
+            residual, x, self.weight, self.bias, *self._geometry(), "add", 1.0, "relu", [], ""
+        )
+
+    def _geometry(self) -> tuple:
+        return self.padding, self.stride, self.dilation, self.groups
+
+
+@dataclass(frozen=True)
+class _PackedBlock:
+    """A ResNet BasicBlock: ``relu(bn2(conv2(relu(bn1(conv1(x))))) + shortcut(x))``."""
+
+    first: _PackedConv
+    second: _PackedConv
+    shortcut: _PackedConv | None
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        residual = x if self.shortcut is None else self.shortcut(x, "none")
+        return self.second.add_relu_(self.first(x, "relu"), residual)
+
+
+class _Plan:
+    """The packed trunk for one input shape."""
+
+    def __init__(self, trunk: nn.Sequential, input_shape: torch.Size) -> None:
+        stem, stem_norm, _, pool, *stages = trunk
+        with torch.no_grad():
+            self.stem = _PackedConv.fold(stem, stem_norm, input_shape)
+            self.pool = pool
+            shape = pool(stem(torch.zeros(input_shape))).shape
+            self.blocks: list[_PackedBlock] = []
+            for stage in stages:
+                for block in stage:
+                    shortcut = None
+                    if block.downsample is not None:
+                        conv, norm = block.downsample
+                        shortcut = _PackedConv.fold(conv, norm, shape)
+                    first = _PackedConv.fold(block.conv1, block.bn1, shape)
+                    middle = block.conv1(torch.zeros(shape)).shape
+                    second = _PackedConv.fold(block.conv2, block.bn2, middle)
+                    self.blocks.append(_PackedBlock(first, second, shortcut))
+                    shape = block.conv2(torch.zeros(middle)).shape
+
+    def __call__(self, images: torch.Tensor) -> torch.Tensor:
+        x = self.pool(self.stem(images, "relu"))
+        for block in self.blocks:
+            x = block(x)
+        return x
+
+
+class PackedTrunk:
+    """Runs a torchvision ResNet trunk (stem, max-pool, BasicBlock stages) packed.
+
+    ``trunk`` is passed at every call rather than held, so that copies of the owning
+    module bring their own weights. Plans are built per input shape on first use and
+    dropped when a source tensor's storage or version counter changes (an in-place
+    update, ``.to()``, an EMA swap) or when :meth:`clear` is called, which the owning
+    :class:`~optimus_policy.common.vision.VisualEncoder` does on every mode switch and
+    state-dict load. Copies and pickles start empty (packed oneDNN tensors have no
+    storage to copy).
+    """
+
+    #: Input shapes kept packed at once: the cached rollout (one frame) and the naive
+    #: one (the whole window) alternate in the latency benchmark.
+    max_plans = 4
+
+    def __init__(self) -> None:
+        self._plans: dict[torch.Size, _Plan] = {}
+        self._sources: list[torch.Tensor] = []
+        self._stamp: list[tuple[int, int]] = []
+
+    @staticmethod
+    def check_structure(trunk: nn.Sequential) -> None:
+        """Raise if ``trunk`` is not the torchvision ResNet layout the plan folds."""
+        layers = list(trunk)
+        expected = (nn.Conv2d, nn.BatchNorm2d, nn.ReLU, nn.MaxPool2d)
+        stem = layers[:4]
+        ok = len(layers) > 4 and all(map(isinstance, stem, expected))
+        for stage in layers[4:]:
+            ok = ok and isinstance(stage, nn.Sequential)
+            for block in stage if ok else ():
+                ok = ok and isinstance(block, BasicBlock)
+                if ok and block.downsample is not None:
+                    ok = [type(m) for m in block.downsample] == [nn.Conv2d, nn.BatchNorm2d]
+        if not ok:
+            raise ValueError(
+                "PackedTrunk folds torchvision's ResNet-18/34 trunk (conv, bn, relu, maxpool, "
+                "BasicBlock stages); this trunk differs. Turn off config.pack_cpu_encoders."
+            )
+
+    def clear(self) -> None:
+        self._plans.clear()
+        self._sources = []
+        self._stamp = []
+
+    def __call__(self, trunk: nn.Sequential, images: torch.Tensor) -> torch.Tensor:
+        # Walking the modules costs ~0.2 ms a call; stamping the tensors found at the
+        # last walk costs ~0.03 ms, so walk only after a clear.
+        if not self._sources or _stamp(self._sources) != self._stamp:
+            self.clear()
+            self._sources = [*trunk.parameters(), *trunk.buffers()]
+            self._stamp = _stamp(self._sources)
+        plan = self._plans.get(images.shape)
+        if plan is None:
+            if len(self._plans) >= self.max_plans:
+                self._plans.pop(next(iter(self._plans)))
+            plan = self._plans[images.shape] = _Plan(trunk, images.shape)
+        return plan(images.contiguous())
+
+    def __deepcopy__(self, memo) -> PackedTrunk:
+        return PackedTrunk()
+
+    def __getstate__(self) -> dict:
+        return {}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__()
+
+
+def _stamp(tensors: list[torch.Tensor]) -> list[tuple[int, int]]:
+    return [(t.data_ptr(), t._version) for t in tensors]
