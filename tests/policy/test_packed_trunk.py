@@ -85,6 +85,18 @@ def test_weights_changed_in_place_are_repacked():
     )
 
 
+def test_reassigned_weights_are_repacked():
+    encoder = _encoder()
+    images = torch.rand(1, 3, 76, 76)
+    _packed_features(encoder, images)
+    block = encoder.trunk[6][0]
+    block.conv2.weight = nn.Parameter(torch.randn_like(block.conv2.weight) * 0.05)
+    block.bn1.running_mean = torch.randn_like(block.bn1.running_mean)
+    torch.testing.assert_close(
+        _packed_features(encoder, images), _eager_features(encoder, images), atol=1e-5, rtol=1e-4
+    )
+
+
 @pytest.mark.parametrize("assign", [False, True])
 def test_loaded_weights_are_repacked(assign):
     encoder, other = _encoder(seed=0), _encoder(seed=1)

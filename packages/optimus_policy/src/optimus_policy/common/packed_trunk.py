@@ -19,10 +19,11 @@ PyTorch has no public eager API for pre-packed oneDNN convolutions (TorchScript'
 says whether this build has them. Outputs match the eager trunk to float32 rounding.
 
 The plan is only for acting: :class:`~optimus_policy.common.vision.VisualEncoder` uses
-it in eval mode with gradients off, and falls back to the eager trunk otherwise. It
-watches its source tensors (identity, storage and version counter), so weights that
-change in place, are reassigned, or are swapped for their EMA are re-packed before the
-next call, never used stale.
+it in eval mode with gradients off, and falls back to the eager trunk otherwise. Weights
+are never used stale: any change to a source tensor (reassigned, moved to new storage
+by ``.to()`` or an EMA swap, or written in place, which bumps its version counter)
+re-packs before the next call, and the encoder also drops the plans on every mode
+switch and state-dict load.
 """
 
 from __future__ import annotations
@@ -141,11 +142,8 @@ class PackedTrunk:
 
     ``trunk`` is passed at every call rather than held, so that copies of the owning
     module bring their own weights. Plans are built per input shape on first use and
-    dropped when a source tensor's storage or version counter changes (an in-place
-    update, ``.to()``, an EMA swap) or when :meth:`clear` is called, which the owning
-    :class:`~optimus_policy.common.vision.VisualEncoder` does on every mode switch and
-    state-dict load. Copies and pickles start empty (packed oneDNN tensors have no
-    storage to copy).
+    dropped when any source tensor changes or :meth:`clear` is called. Copies and
+    pickles start empty (packed oneDNN tensors have no storage to copy).
     """
 
     #: Input shapes kept packed at once: the cached rollout (one frame) and the naive
@@ -154,8 +152,7 @@ class PackedTrunk:
 
     def __init__(self) -> None:
         self._plans: dict[torch.Size, _Plan] = {}
-        self._sources: list[torch.Tensor] = []
-        self._stamp: list[tuple[int, int]] = []
+        self._sources: list[_Source] = []
 
     @staticmethod
     def check_structure(trunk: nn.Sequential) -> None:
@@ -179,15 +176,13 @@ class PackedTrunk:
     def clear(self) -> None:
         self._plans.clear()
         self._sources = []
-        self._stamp = []
 
     def __call__(self, trunk: nn.Sequential, images: torch.Tensor) -> torch.Tensor:
-        # Walking the modules costs ~0.2 ms a call; stamping the tensors found at the
-        # last walk costs ~0.03 ms, so walk only after a clear.
-        if not self._sources or _stamp(self._sources) != self._stamp:
+        # Walking the modules costs ~0.2 ms a call; checking the slots found at the last
+        # walk costs a fraction of that, so walk only after a change.
+        if not self._sources or not _unchanged(self._sources):
             self.clear()
-            self._sources = [*trunk.parameters(), *trunk.buffers()]
-            self._stamp = _stamp(self._sources)
+            self._sources = _sources(trunk)
         plan = self._plans.get(images.shape)
         if plan is None:
             if len(self._plans) >= self.max_plans:
@@ -205,5 +200,26 @@ class PackedTrunk:
         self.__init__()
 
 
-def _stamp(tensors: list[torch.Tensor]) -> list[tuple[int, int]]:
-    return [(t.data_ptr(), t._version) for t in tensors]
+#: A parameter or buffer slot as it was when the plans were packed: the module's
+#: ``_parameters`` or ``_buffers`` dict, the name, the tensor, its storage and version.
+_Source = tuple[dict, str, torch.Tensor, int, int]
+
+
+def _sources(trunk: nn.Module) -> list[_Source]:
+    return [
+        (slots, name, tensor, tensor.data_ptr(), tensor._version)
+        for module in trunk.modules()
+        for slots in (module._parameters, module._buffers)
+        for name, tensor in slots.items()
+        if tensor is not None
+    ]
+
+
+def _unchanged(sources: list[_Source]) -> bool:
+    """Every slot holds the same tensor (not reassigned), on the same storage (not moved
+    by ``.to()`` or an EMA swap), at the same version (not written in place)."""
+    for slots, name, tensor, data_ptr, version in sources:
+        current = slots.get(name)
+        if current is not tensor or current.data_ptr() != data_ptr or current._version != version:
+            return False
+    return True
