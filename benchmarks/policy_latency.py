@@ -8,7 +8,8 @@ observation (two 84x84 cameras and proprioception, or state only for ``lowdim``)
 robomimic's way), and on the CPU the cached camera presets once more with the eager
 ResNet trunk instead of the packed one (``pack_cpu_encoders``), its peer. Latency is the
 median over steady-state actions of ``select_action``, eager fp32, two CPU threads (or
-CUDA). ``--compile`` adds the opt-in compiled path
+CUDA); a preset's variants are timed in alternating rounds (``--rounds``), so that a
+shared machine's drifting speed hits them alike. ``--compile`` adds the opt-in compiled path
 (``torch.compile`` with freezing) for ``30M``. In the same run, the TAMP expert's compute
 per action (its up-front plan plus control, divided by its actions) on Optimus/Stack-v0,
 as in the paper's timing table. Writes ``benchmarks/results/policy_latency.{json,md}``.
@@ -57,7 +58,8 @@ def _policy(preset: str, device: str, cached: bool, packed: bool = True):
     return OptimusTransformerGMMPolicy(config).to(device).eval()
 
 
-def measure(policy, device: str, actions: int, warmup: int) -> dict:
+def time_actions(policy, device: str, actions: int, warmup: int) -> list[float]:
+    """Seconds per ``select_action`` over ``actions`` steps of a fresh rollout."""
     generator = torch.Generator().manual_seed(0)
     frames = [
         {
@@ -78,8 +80,24 @@ def measure(policy, device: str, actions: int, warmup: int) -> dict:
         if device == "cuda":
             torch.cuda.synchronize()
         times.append(time.perf_counter() - start)
-    times_ms = np.array(times) * 1e3
-    return {"median_ms": float(np.median(times_ms)), "p90_ms": float(np.percentile(times_ms, 90))}
+    return times
+
+
+def measure_interleaved(policies: dict, device: str, actions: int, rounds: int) -> dict:
+    """Per-action latency of each policy, measured in alternating rounds.
+
+    On a shared machine the speed drifts by tens of percent over minutes; alternating
+    the variants of one preset exposes them to the same drift, so their ratios hold.
+    """
+    times: dict[str, list[float]] = {name: [] for name in policies}
+    for _ in range(rounds):
+        for name, policy in policies.items():
+            times[name] += time_actions(policy, device, max(1, actions // rounds), warmup=8)
+    results = {}
+    for name, samples in times.items():
+        ms = np.array(samples) * 1e3
+        results[name] = {"median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90))}
+    return results
 
 
 def expert_per_action(episodes: int) -> dict:
@@ -103,6 +121,7 @@ def main() -> int:
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--actions", type=int, default=200)
+    parser.add_argument("--rounds", type=int, default=5, help="alternations of the variants")
     parser.add_argument("--compile", action="store_true")
     parser.add_argument("--expert-episodes", type=int, default=10)
     parser.add_argument("--out", type=Path, default=RESULTS)
@@ -112,44 +131,34 @@ def main() -> int:
     rows = []
     for preset in ("30M", "100M", "lowdim"):
         # The eager-trunk row is the peer of the packed one (common/packed_trunk).
-        variants = [("cached", True, True), ("naive", False, True)]
+        variants = {f"{preset} cached": (True, True)}
         if preset != "lowdim" and args.device == "cpu":
-            variants.insert(1, ("cached, eager trunk", True, False))
-        for label, cached, packed in variants:
-            name = f"{preset} {label}"
-            policy = _policy(preset, args.device, cached, packed)
-            result = measure(policy, args.device, args.actions, 20)
-            rows.append(
-                {
-                    "name": name,
-                    "preset": preset,
-                    "cached": cached,
-                    "packed_trunk": packed and preset != "lowdim" and args.device == "cpu",
-                    "compiled": False,
-                }
-                | result
-            )
-            print(name, result, flush=True)
-    if args.compile:
-        from optimus_policy.common.compile import compile_rollouts
+            variants[f"{preset} cached, eager trunk"] = (True, False)
+        variants[f"{preset} naive"] = (False, True)
+        policies = {name: _policy(preset, args.device, *flags) for name, flags in variants.items()}
+        compile_s = None
+        if args.compile and preset == "30M":
+            from optimus_policy.common.compile import compile_rollouts
 
-        policy = _policy("30M", args.device, True)
-        started = time.perf_counter()
-        compile_rollouts(policy)
-        measure(policy, args.device, 3, 3)  # triggers compilation
-        warmup_s = time.perf_counter() - started
-        result = measure(policy, args.device, args.actions, 20)
-        rows.append(
-            {
-                "name": "30M compiled",
-                "preset": "30M",
-                "cached": True,
-                "compiled": True,
-                "compile_s": warmup_s,
-            }
-            | result
-        )
-        print("30M compiled", result, flush=True)
+            compiled = policies["30M compiled"] = _policy("30M", args.device, True)
+            variants["30M compiled"] = (True, True)
+            started = time.perf_counter()
+            compile_rollouts(compiled)
+            time_actions(compiled, args.device, 3, 3)  # triggers compilation
+            compile_s = time.perf_counter() - started
+        results = measure_interleaved(policies, args.device, args.actions, args.rounds)
+        for name, (cached, packed) in variants.items():
+            row = {
+                "name": name,
+                "preset": preset,
+                "cached": cached,
+                "packed_trunk": packed and preset != "lowdim" and args.device == "cpu",
+                "compiled": name.endswith("compiled"),
+            } | results[name]
+            if row["compiled"]:
+                row["compile_s"] = compile_s
+            rows.append(row)
+            print(name, results[name], flush=True)
     expert = expert_per_action(args.expert_episodes)
     by_name = {r["name"]: r for r in rows}
     ratios = {
