@@ -168,3 +168,10 @@ def test_a_policy_with_an_ema_packs_the_averages():
             packed = encoder.packed_trunk(encoder.trunk, images)
             eager = encoder.trunk(images)
         torch.testing.assert_close(packed, eager, atol=1e-5, rtol=1e-4)
+
+
+def test_packing_can_be_turned_off():
+    encoder = VisualEncoder((76, 76), pack_for_cpu=False).eval()
+    with torch.inference_mode():
+        encoder(torch.rand(1, 3, 76, 76))
+    assert encoder.packed_trunk is None
