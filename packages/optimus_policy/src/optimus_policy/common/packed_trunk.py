@@ -9,12 +9,12 @@ time, in eager mode: fold each BatchNorm into its convolution
 (:func:`torch.nn.utils.fusion.fuse_conv_bn_weights`), pre-pack the folded weights for
 the input shape (``mkldnn::_reorder_convolution_weight``), and run every convolution
 through oneDNN with its ReLU, and each block's residual add, fused
-(``mkldnn::_convolution_pointwise``). On this 2-core CPU it runs one 76x76 camera in
-about 6.1 ms against 9.1 ms for the channels_last eager trunk
-(``benchmarks/policy_latency.py`` measures the whole policy both ways).
+(``mkldnn::_convolution_pointwise``). In a probe on a 2-core AMD EPYC it ran one 76x76
+camera in 6.1 ms against 9.1 ms for the channels_last eager trunk;
+``benchmarks/policy_latency.py`` measures the whole policy both ways.
 
 PyTorch has no public eager API for pre-packed oneDNN convolutions (TorchScript's
-``optimize_for_inference`` is deprecated and was slower here, 9.3 ms), so this uses the
+``optimize_for_inference`` is deprecated and took 9.3 ms in that probe), so this uses the
 ``torch.ops.mkldnn`` operators that Inductor itself emits; :func:`packing_supported`
 says whether this build has them. Outputs match the eager trunk to float32 rounding.
 
