@@ -140,8 +140,9 @@ def main() -> int:
         if args.compile and preset == "30M":
             from optimus_policy.common.compile import compile_rollouts
 
-            compiled = policies["30M compiled"] = _policy("30M", args.device, True)
-            variants["30M compiled"] = (True, True)
+            # Inductor freezes the eager trunk itself; the packed plan is never traced.
+            compiled = policies["30M compiled"] = _policy("30M", args.device, True, False)
+            variants["30M compiled"] = (True, False)
             started = time.perf_counter()
             compile_rollouts(compiled)
             time_actions(compiled, args.device, 3, 3)  # triggers compilation

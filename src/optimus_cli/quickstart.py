@@ -15,7 +15,8 @@
 4. ``optimus-eval`` of the policy and of the TAMP expert on the dataset's validation
    problems (``eval/``), ending in one table.
 
-The defaults fit in about 15 minutes on two CPU cores; the same command scales up with
+The defaults fit in the 30-minute budget on two CPU cores (26 minutes on the README's
+host while another job shared its cores); the same command scales up with
 ``--num-demos 1000 --steps 100000 --preset 30M --device cuda``.
 """
 
