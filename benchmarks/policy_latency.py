@@ -12,7 +12,10 @@ CUDA); a preset's variants are timed in alternating rounds (``--rounds``), so th
 shared machine's drifting speed hits them alike. ``--compile`` adds the opt-in compiled path
 (``torch.compile`` with freezing) for ``30M``. In the same run, the TAMP expert's compute
 per action (its up-front plan plus control, divided by its actions) on Optimus/Stack-v0,
-as in the paper's timing table. Writes ``benchmarks/results/policy_latency.{json,md}``.
+as in the paper's timing table. Before and after the timings it records the host's speed
+(``host_speed.py``: cached and streaming matrix products, and the load), so that runs on
+other machines, or in another hour, can be compared. Writes
+``benchmarks/results/policy_latency.{json,md}``.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from host_speed import measure_host_speed
 from lerobot.configs.types import FeatureType, PolicyFeature
 
 RESULTS = Path(__file__).parent / "results"
@@ -128,6 +132,7 @@ def main() -> int:
     args = parser.parse_args()
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     torch.set_num_threads(args.threads)
+    host_before = measure_host_speed() if args.device == "cpu" else None
     rows = []
     for preset in ("30M", "100M", "lowdim"):
         # The eager-trunk row is the peer of the packed one (common/packed_trunk).
@@ -160,6 +165,7 @@ def main() -> int:
                 row["compile_s"] = compile_s
             rows.append(row)
             print(name, results[name], flush=True)
+    host_after = measure_host_speed() if args.device == "cpu" else None
     expert = expert_per_action(args.expert_episodes)
     by_name = {r["name"]: r for r in rows}
     ratios = {
@@ -179,6 +185,8 @@ def main() -> int:
         "eager_trunk_over_packed": packing_gains,
         "tamp_expert_per_action_ms": expert["median_ms"],
         "paper_gpu_ms": PAPER_GPU_MS,
+        "host_before": host_before and host_before.as_dict(),
+        "host_after": host_after and host_after.as_dict(),
     }
     args.out.mkdir(parents=True, exist_ok=True)
     suffix = "" if args.device == "cpu" else f"_{args.device}"
@@ -209,6 +217,8 @@ def main() -> int:
             + ", ".join(f"{p} {r:.2f}x" for p, r in packing_gains.items())
             + "."
         )
+    if host_before and host_after:
+        lines += ["", f"Host before: {host_before.line()}.", f"Host after: {host_after.line()}."]
     markdown = "\n".join(lines) + "\n"
     (args.out / f"policy_latency{suffix}.md").write_text(markdown)
     print(markdown)
