@@ -6,7 +6,7 @@ timings, three numbers that let a reader compare runs across machines and hours:
 
 - ``sgemm_gflops``: a 1024x1024 float32 matrix product, which runs from cache and shows
   the arithmetic peak the BLAS reaches on the benchmark's threads;
-- ``streaming_gemv_gflops``: eight-row products against 64 MB of weights, the shape of a
+- ``streaming_gemm_gflops``: eight-row products against 64 MB of weights, the shape of a
   transformer step at batch size one, whose weights do not stay in cache between calls
   and so come from memory, which neighbouring tenants share;
 - ``read_gbps``: the memory read bandwidth, summing a 256 MB tensor.
@@ -38,7 +38,7 @@ class HostSpeed:
     threads: int
     load_average_1min: float
     sgemm_gflops: float
-    streaming_gemv_gflops: float
+    streaming_gemm_gflops: float
     read_gbps: float
 
     def as_dict(self) -> dict:
@@ -49,7 +49,7 @@ class HostSpeed:
             f"{self.cpu}, {self.threads} of {self.logical_cpus} CPUs, "
             f"load {self.load_average_1min:.2f}: "
             f"sgemm {self.sgemm_gflops:.0f} GFLOPS, 8-row streaming GEMM "
-            f"{self.streaming_gemv_gflops:.1f} GFLOPS, memory read {self.read_gbps:.1f} GB/s"
+            f"{self.streaming_gemm_gflops:.1f} GFLOPS, memory read {self.read_gbps:.1f} GB/s"
         )
 
 
@@ -96,7 +96,7 @@ def measure_host_speed(repeats: int = 7) -> HostSpeed:
         threads=torch.get_num_threads(),
         load_average_1min=os.getloadavg()[0],
         sgemm_gflops=2 * 1024**3 / sgemm_s / 1e9,
-        streaming_gemv_gflops=STREAMED_WEIGHTS * 2 * ROWS * 1024**2 / stream_s / 1e9,
+        streaming_gemm_gflops=STREAMED_WEIGHTS * 2 * ROWS * 1024**2 / stream_s / 1e9,
         read_gbps=READ_BYTES / read_s / 1e9,
     )
 

@@ -13,7 +13,7 @@ shared machine's drifting speed hits them alike. ``--compile`` adds the opt-in c
 (``torch.compile`` with freezing) for ``30M``. In the same run, the TAMP expert's compute
 per action (its up-front plan plus control, divided by its actions) on Optimus/Stack-v0,
 as in the paper's timing table. Before and after the timings it records the host's speed
-(``host_speed.py``: cached and streaming matrix products, and the load), so that runs on
+(``host_speed.py``: cached and streaming matrix products, memory bandwidth, load), so that runs on
 other machines, or in another hour, can be compared. Writes
 ``benchmarks/results/policy_latency.{json,md}``.
 """
