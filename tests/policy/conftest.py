@@ -68,6 +68,9 @@ def training_batch(policy, batch_size: int = 4, seed: int = 0) -> dict[str, torc
             else (batch_size, *feature.shape)
         )
         batch[key] = torch.rand(shape, generator=generator)
+    if config.action_delta_indices is None:  # the current frame's label only
+        batch["action"] = torch.rand(batch_size, ACTION_DIM, generator=generator) * 1.6 - 0.8
+        return batch
     actions = len(config.action_delta_indices)
     batch["action"] = torch.rand(batch_size, actions, ACTION_DIM, generator=generator) * 1.6 - 0.8
     batch["action_is_pad"] = torch.zeros(batch_size, actions, dtype=torch.bool)

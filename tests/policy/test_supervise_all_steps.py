@@ -22,7 +22,7 @@ def _pair():
 
 def test_the_flag_asks_the_dataset_for_an_action_per_window_step():
     last, every = _pair()
-    assert last.config.action_delta_indices == [0]
+    assert last.config.action_delta_indices is None  # the frame's own label
     assert every.config.action_delta_indices == every.config.observation_delta_indices
 
 

@@ -58,7 +58,8 @@ def test_a_tiny_dataset_is_overfit(state_dataset):
         best = params.means.gather(
             1, params.logits.argmax(-1)[:, None, None].expand(-1, 1, params.means.shape[-1])
         )[:, 0]
-    error = (best - batch["action"][:, -1]).abs().mean()
+    assert batch["action"].shape == best.shape  # the current frame's label, no window
+    error = (best - batch["action"]).abs().mean()
     assert error < 0.03, f"mean action error {error:.3f} after overfitting"
     assert loss.item() < -15  # sharp, confident mixture on the training actions
 

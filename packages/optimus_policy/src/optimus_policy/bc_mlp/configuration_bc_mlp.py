@@ -24,5 +24,5 @@ class OptimusBCMLPConfig(OptimusPolicyConfig):
         return None  # the current frame only
 
     @property
-    def action_delta_indices(self) -> list[int]:
-        return [0]
+    def action_delta_indices(self) -> None:
+        return None  # the current frame's label, from its own row (no window query)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import torch
-from lerobot.utils.constants import ACTION
 from torch import nn
 
 from optimus_policy.bc_mlp.configuration_bc_mlp import OptimusBCMLPConfig
@@ -36,7 +35,7 @@ class OptimusBCMLPPolicy(OptimusPolicy):
         return self.head(self.mlp(self.features(frame)[:, 0]))
 
     def forward(self, batch: dict[str, torch.Tensor], reduction: str = "mean"):
-        nll = -gmm_log_prob(self._params(batch), batch[ACTION][:, -1])
+        nll = -gmm_log_prob(self._params(batch), self.current_action(batch))
         loss = nll.mean() if reduction == "mean" else nll
         return loss, {"nll": float(nll.detach().mean())}
 

@@ -7,6 +7,7 @@ from typing import Any
 
 import torch
 from lerobot.policies.pretrained import PreTrainedPolicy
+from lerobot.utils.constants import ACTION
 from torch import nn
 
 from optimus_policy.common.config import OptimusPolicyConfig
@@ -99,6 +100,24 @@ class OptimusPolicy(PreTrainedPolicy):
 
     def inputs(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         return {key: batch[key] for key in self.input_keys}
+
+    @staticmethod
+    def current_action(batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        """The label ``(B, A)`` of each sample's current frame.
+
+        LeRobot gives ``(B, A)`` when the config asks for no action window
+        (``action_delta_indices`` is None) and ``(B, T, A)`` when it does; of a window
+        the current frame is the last step.
+        """
+        action = batch[ACTION]
+        if action.dim() == 2:
+            return action
+        if action.dim() == 3:
+            return action[:, -1]
+        raise ValueError(
+            f"batch['{ACTION}'] has shape {tuple(action.shape)}; expected (batch, action_dim) "
+            "or (batch, steps, action_dim)."
+        )
 
     def get_optim_params(self):
         return self.parameters()

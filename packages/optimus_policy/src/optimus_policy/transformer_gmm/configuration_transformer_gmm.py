@@ -32,5 +32,8 @@ class OptimusTransformerGMMConfig(OptimusPolicyConfig):
         return list(range(1 - self.context_length, 1))
 
     @property
-    def action_delta_indices(self) -> list[int]:
-        return self.observation_delta_indices if self.supervise_all_steps else [0]
+    def action_delta_indices(self) -> list[int] | None:
+        # None, not [0]: LeRobot then takes the label from the frame's own row. A window,
+        # even of one step, is a second query per sample, and with `datasets` 4.8 each
+        # query deep-copies the dataset's features; it was a third of the loader's time.
+        return self.observation_delta_indices if self.supervise_all_steps else None

@@ -47,7 +47,7 @@ class OptimusTransformerGMMPolicy(OptimusPolicy):
         ``supervise_all_steps``)."""
         outputs = self.transformer(self.inputs(batch))
         if not self.config.supervise_all_steps:
-            nll = -gmm_log_prob(self.head(outputs[:, -1]), batch[ACTION][:, -1])
+            nll = -gmm_log_prob(self.head(outputs[:, -1]), self.current_action(batch))
         else:
             per_step = -gmm_log_prob(self.head(outputs), batch[ACTION])  # (B, T)
             pad = batch.get(f"{ACTION}_is_pad")
