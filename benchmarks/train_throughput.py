@@ -7,7 +7,9 @@ size (16) through LeRobot's own pieces (dataset with ``delta_timestamps``, DataL
 processors, the policy's optimiser preset, gradient clipping), on a real Optimus dataset:
 with two 84x84 cameras for ``30M``/``100M`` and state-only for ``lowdim`` (generated once
 under ``benchmarks/data/`` if missing). ``--device cuda`` uses bf16 autocast. Reports the
-time split into data loading and the update. Writes
+time split into data loading and the update, and the loader's own cost per sample
+(``data[i]`` timed in the main process: what a worker spends, even when the workers keep
+ahead of the update and the data wait is near zero). Writes
 ``benchmarks/results/train_throughput[_cuda].{json,md}``.
 """
 
@@ -25,6 +27,7 @@ import torch
 RESULTS = Path(__file__).parent / "results"
 DATA = Path(__file__).parent / "data"
 STEPS = {"lowdim": 200, "30M": 12, "100M": 6}
+SAMPLES = {"lowdim": 400, "30M": 32, "100M": 32}  # timed data[i] calls
 
 
 def dataset(cameras: bool) -> Path:
@@ -45,6 +48,18 @@ def dataset(cameras: bool) -> Path:
     return root
 
 
+def _sample_ms(data, count: int) -> float:
+    """Milliseconds for one ``data[i]`` in this process: the CPU a loader worker spends
+    per sample, whether or not the workers keep ahead of the update."""
+    indices = np.random.default_rng(0).integers(len(data), size=count + 4)
+    for index in indices[:4]:  # warm-up: file handles, decoder state
+        data[int(index)]
+    start = time.perf_counter()
+    for index in indices[4:]:
+        data[int(index)]
+    return (time.perf_counter() - start) / count * 1e3
+
+
 def measure(preset: str, device: str, batch_size: int, workers: int) -> dict:
     from lerobot.datasets.factory import resolve_delta_timestamps
     from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
@@ -63,6 +78,7 @@ def measure(preset: str, device: str, batch_size: int, workers: int) -> dict:
     data = LeRobotDataset(
         "optimus/Stack-v0", root=root, delta_timestamps=resolve_delta_timestamps(config, meta)
     )
+    sample_ms = _sample_ms(data, SAMPLES[preset])
     loader = torch.utils.data.DataLoader(
         data,
         batch_size=batch_size,
@@ -107,6 +123,7 @@ def measure(preset: str, device: str, batch_size: int, workers: int) -> dict:
         "preset": preset,
         "parameters_m": sum(p.numel() for p in policy.parameters()) / 1e6,
         "batch_size": batch_size,
+        "sample_ms": sample_ms,
         "data_s_per_step": float(np.mean(data_times)),
         "update_s_per_step": float(np.mean(update_times)),
         "samples_per_s": batch_size / step_s,
@@ -135,12 +152,14 @@ def main() -> int:
         f"# Training throughput ({args.device}, batch {args.batch_size}, "
         f"{args.workers} loader workers)",
         "",
-        "| preset | params | samples/s | data s/step | update s/step | h per 100K steps |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| preset | params | samples/s | loader ms/sample | data s/step | update s/step "
+        "| h per 100K steps |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
             f"| {r['preset']} | {r['parameters_m']:.1f}M | {r['samples_per_s']:.1f} | "
+            f"{r['sample_ms']:.2f} | "
             f"{r['data_s_per_step']:.3f} | {r['update_s_per_step']:.3f} | "
             f"{r['hours_per_100k_steps']:.1f} |"
         )
