@@ -35,5 +35,5 @@ class OptimusTransformerGMMConfig(OptimusPolicyConfig):
     def action_delta_indices(self) -> list[int] | None:
         # None, not [0]: LeRobot then takes the label from the frame's own row. A window,
         # even of one step, is a second query per sample, and with `datasets` 4.8 each
-        # query deep-copies the dataset's features; it was a third of the loader's time.
+        # query deep-copies the dataset's features: a quarter of the loader's time here.
         return self.observation_delta_indices if self.supervise_all_steps else None
