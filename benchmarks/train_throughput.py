@@ -9,7 +9,8 @@ with two 84x84 cameras for ``30M``/``100M`` and state-only for ``lowdim`` (gener
 under ``benchmarks/data/`` if missing). ``--device cuda`` uses bf16 autocast. Reports the
 time split into data loading and the update, and the loader's own cost per sample
 (``data[i]`` timed in the main process: what a worker spends, even when the workers keep
-ahead of the update and the data wait is near zero). Writes
+ahead of the update and the data wait is near zero). On a CPU it records the host's
+speed before and after (``host_speed.py``), as ``policy_latency.py`` does. Writes
 ``benchmarks/results/train_throughput[_cuda].{json,md}``.
 """
 
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from host_speed import measure_host_speed
 
 RESULTS = Path(__file__).parent / "results"
 DATA = Path(__file__).parent / "data"
@@ -142,11 +144,21 @@ def main() -> int:
     args = parser.parse_args()
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     torch.set_num_threads(args.threads)
+    host_before = measure_host_speed() if args.device == "cpu" else None
     rows = [measure(p, args.device, args.batch_size, args.workers) for p in args.presets]
+    host_after = measure_host_speed() if args.device == "cpu" else None
     suffix = "" if args.device == "cpu" else f"_{args.device}"
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"train_throughput{suffix}.json").write_text(
-        json.dumps({"device": args.device, "rows": rows}, indent=2)
+        json.dumps(
+            {
+                "device": args.device,
+                "rows": rows,
+                "host_before": host_before and host_before.as_dict(),
+                "host_after": host_after and host_after.as_dict(),
+            },
+            indent=2,
+        )
     )
     lines = [
         f"# Training throughput ({args.device}, batch {args.batch_size}, "
@@ -163,6 +175,8 @@ def main() -> int:
             f"{r['data_s_per_step']:.3f} | {r['update_s_per_step']:.3f} | "
             f"{r['hours_per_100k_steps']:.1f} |"
         )
+    if host_before and host_after:
+        lines += ["", f"Host before: {host_before.line()}.", f"Host after: {host_after.line()}."]
     markdown = "\n".join(lines) + "\n"
     (args.out / f"train_throughput{suffix}.md").write_text(markdown)
     print(markdown)
