@@ -1,5 +1,7 @@
 """The streams' geometry: IK, grasps, placements, collision-free motions and retiming."""
 
+import time
+
 import numpy as np
 import pytest
 
@@ -133,6 +135,19 @@ def test_rrt_paths_are_collision_free_on_a_dense_recheck(scene, stack_env):
         CollisionChecker(world), start, goal, scene.lower, scene.upper, seed=3, config=config
     )
     assert all(np.array_equal(a, b) for a, b in zip(result.path, again.path, strict=True))
+
+
+def test_a_past_deadline_stops_the_motion_search(scene, stack_env):
+    start, goal = _blocked_motion(scene, stack_env)
+    checker = CollisionChecker(_blocked_world(stack_env))
+    config = MotionConfig(time_cap_s=30.0)
+    result = plan_motion(
+        checker, start, goal, scene.lower, scene.upper, 3, config, deadline=time.perf_counter()
+    )
+    # The same query finds a path without the deadline (the test above), so only the
+    # deadline can have stopped this one.
+    assert result.path is None and "cap" in result.reason
+    assert result.checks < config.max_checks // 10
 
 
 def test_motion_to_a_colliding_goal_fails_with_a_reason(scene, stack_env):

@@ -51,22 +51,42 @@ def test_symbolically_impossible_goal_fails_fast(stack_env):
     assert time.perf_counter() - started < 1.0
 
 
-def test_unreachable_placement_fails_within_the_budget_with_a_reason(stack_env):
+def _far_platform_world(env):
+    """Stack's scene with the goal of placing cube_1 on a platform out of the arm's reach."""
     far = Surface("far_platform", Pose([2.5, 0.0, 0.79], [1.0, 0, 0, 0]), [0.1, 0.1, 0.01])
-    base = stack_env.oracle()
-    world = dataclasses.replace(
+    base = env.oracle()
+    return dataclasses.replace(
         base, surfaces=(*base.surfaces, far), goal=(("On", "cube_1", "far_platform"),)
     )
-    budget = 2.0
+
+
+def _timed_solve(solver, world, budget_s):
     started = time.perf_counter()
-    result = _solve(stack_env, world, budget_s=budget)
+    result = solver.solve(world, budget_s, 0)
+    return result, time.perf_counter() - started
+
+
+def test_unreachable_placement_fails_with_a_reason_naming_it(stack_env):
+    solver = TampSolver(stack_env.collision_world())
+    # A budget long enough for the search to end by itself: every placement fails IK.
+    result, _ = _timed_solve(solver, _far_platform_world(stack_env), 30.0)
     assert isinstance(result, PlanFailure)
-    assert result.reason in (FailureReason.BINDING_FAILED, FailureReason.TIMEOUT)
-    assert "place cube_1" in result.message or "no plan" in result.message
-    # The budget is checked between stream calls, so the solver returns after it: 2.9 s
-    # for this 2 s budget alone on the 2-core host, 3.02 s in CI beside the other worker.
-    assert time.perf_counter() - started < budget + 2.0
+    assert result.reason == FailureReason.BINDING_FAILED
+    assert "place cube_1" in result.message
     assert any("far_platform" in key for key in result.binding_failures)
+
+
+def test_a_budget_shorter_than_the_search_cuts_it_off(stack_env):
+    solver = TampSolver(stack_env.collision_world())
+    world = _far_platform_world(stack_env)
+    _, exhausted_s = _timed_solve(solver, world, 30.0)  # the search's own length, here
+    budget = exhausted_s / 4
+    result, elapsed = _timed_solve(solver, world, budget)
+    assert isinstance(result, PlanFailure) and result.reason == FailureReason.TIMEOUT
+    # Candidate generators and motion planning check the deadline themselves, so the
+    # solver returns within milliseconds of it (0.27 s for 0.25 s on the 2-core host); one
+    # that ignored its budget would run until the search ended, at ``exhausted_s``.
+    assert elapsed < budget + exhausted_s / 4, (elapsed, budget, exhausted_s)
 
 
 def test_unknown_goal_objects_are_an_invalid_problem(stack_env):

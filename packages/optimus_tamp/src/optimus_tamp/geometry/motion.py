@@ -63,8 +63,15 @@ def plan_motion(
     upper: np.ndarray,
     seed: int,
     config: MotionConfig | None = None,
+    deadline: float | None = None,
 ) -> MotionResult:
-    """A collision-free path from ``start`` to ``goal``, or ``path=None`` with a reason."""
+    """A collision-free path from ``start`` to ``goal``, or ``path=None`` with a reason.
+
+    ``deadline`` (a ``time.perf_counter()`` value) is the caller's: the solver passes its
+    binding's, so that a motion search cannot outlast the planning budget. Before it,
+    the search stops on its collision-check budget, which keeps a path a function of the
+    seed however loaded the machine is.
+    """
     config = config or MotionConfig()
     began = time.perf_counter()
     checks_before = checker.checks
@@ -77,7 +84,7 @@ def plan_motion(
             [start.copy(), goal.copy()], checker.checks - checks_before, time.perf_counter() - began
         )
 
-    deadline = began + config.time_cap_s
+    deadline = min(began + config.time_cap_s, deadline if deadline is not None else float("inf"))
     limit = checks_before + config.max_checks
     reason = ""
     for attempt in range(config.attempts):

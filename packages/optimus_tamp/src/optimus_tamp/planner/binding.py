@@ -112,13 +112,25 @@ def split_skeleton(plan: tuple[GroundAction, ...]) -> list[ManipulationStep]:
 
 
 class _Budget:
+    """One binding's deadline and backtrack allowance.
+
+    Candidate generators and motion planning check the deadline themselves: an
+    unreachable placement makes a generator run IK after IK without yielding. Checked
+    only between candidates, a solve with an out-of-reach goal returned 0.11-0.17 s
+    past budgets of 0.1-1 s on the 2-core host; checked inside, within 0.02 s.
+    """
+
     def __init__(self, deadline: float, max_backtracks: int) -> None:
         self.deadline = deadline
         self.backtracks_left = max_backtracks
 
     @property
+    def out_of_time(self) -> bool:
+        return time.perf_counter() > self.deadline
+
+    @property
     def exhausted(self) -> bool:
-        return time.perf_counter() > self.deadline or self.backtracks_left < 0
+        return self.out_of_time or self.backtracks_left < 0
 
 
 class SkeletonBinder:
@@ -182,14 +194,17 @@ class SkeletonBinder:
         result.frontier = max(result.frontier, index)
         blockers: list[frozenset[str]] = []
         tried = 0
-        for candidate in self._candidates(step, state, values, blockers):
+        for candidate in self._candidates(step, state, values, blockers, budget):
             if budget.exhausted:
                 result.reason = result.reason or "binding budget ran out"
                 return None
             tried += 1
             result.candidates_tried += 1
-            motion = self._motion(state, candidate.approach_path[0])
+            motion = self._motion(state, candidate.approach_path[0], budget.deadline)
             if motion is None:
+                if budget.out_of_time:  # the deadline, not the stream, cut the search
+                    result.reason = result.reason or "binding budget ran out"
+                    return None
                 result.failed.append(self.problem.key_of(step.argument("q")))
                 continue
             new_values = dict(values)
@@ -212,6 +227,9 @@ class SkeletonBinder:
             budget.backtracks_left -= 1
             if budget.exhausted:
                 return None
+        if budget.out_of_time:  # the generator stopped early: no stream is at fault
+            result.reason = result.reason or "binding budget ran out"
+            return None
         # Only the deepest failing step is at fault; the steps above it were just
         # backtracked over and must not be penalised for it.
         if index == result.frontier:
@@ -263,12 +281,21 @@ class SkeletonBinder:
             following.pose_names[step.obj] = step.argument("p")
         return following
 
-    def _motion(self, state: SceneState, goal: np.ndarray) -> list[np.ndarray] | None:
+    def _motion(
+        self, state: SceneState, goal: np.ndarray, deadline: float
+    ) -> list[np.ndarray] | None:
         world = self.scene.configure(state)
         checker = CollisionChecker(world, state.held[0] if state.held else None)
         seed = int(self.rng.integers(1, 2**31 - 1))
         result = plan_motion(
-            checker, state.conf, goal, self.scene.lower, self.scene.upper, seed, self.config.motion
+            checker,
+            state.conf,
+            goal,
+            self.scene.lower,
+            self.scene.upper,
+            seed,
+            self.config.motion,
+            deadline=deadline,
         )
         if result.path is None:
             return None
@@ -281,11 +308,12 @@ class SkeletonBinder:
         state: SceneState,
         values: dict[str, object],
         blockers: list[frozenset[str]],
+        budget: _Budget,
     ) -> Iterator[_Candidate]:
         if step.kind == "pick":
-            yield from self._pick_candidates(step, state, values, blockers)
+            yield from self._pick_candidates(step, state, values, blockers, budget)
         else:
-            yield from self._place_candidates(step, state, values, blockers)
+            yield from self._place_candidates(step, state, values, blockers, budget)
 
     def _note_blockers(
         self, hits: set[str] | None, ignore: set[str], blockers: list[frozenset[str]]
@@ -327,11 +355,14 @@ class SkeletonBinder:
         state: SceneState,
         values: dict,
         blockers: list[frozenset[str]],
+        budget: _Budget,
     ) -> Iterator[_Candidate]:
         obj = step.obj
         pose = state.object_poses[obj]
         support = state.supports.get(obj)
         for grasp in self._grasp_options(step, state, values):
+            if budget.out_of_time:
+                return
             path = self._approach(pose @ grasp.tcp_in_object)
             if path is None:
                 continue
@@ -357,6 +388,7 @@ class SkeletonBinder:
         state: SceneState,
         values: dict,
         blockers: list[frozenset[str]],
+        budget: _Budget,
     ) -> Iterator[_Candidate]:
         obj, support = step.obj, step.argument("r")
         assert state.held is not None and state.held[0] == obj
@@ -379,6 +411,8 @@ class SkeletonBinder:
             )
         ignore = {obj, support}
         for pose in poses:
+            if budget.out_of_time:
+                return
             if not self._note_blockers(self._placement_hits(state, obj, pose), ignore, blockers):
                 continue
             path = self._approach(pose @ grasp.tcp_in_object)
