@@ -101,5 +101,20 @@ def measure_host_speed(repeats: int = 7) -> HostSpeed:
     )
 
 
+def host_fields(before: HostSpeed | None, after: HostSpeed | None) -> dict[str, dict | None]:
+    """The JSON fields a benchmark records for the host's speed around its timings."""
+    return {
+        "host_before": before and before.as_dict(),
+        "host_after": after and after.as_dict(),
+    }
+
+
+def host_lines(before: HostSpeed | None, after: HostSpeed | None) -> list[str]:
+    """The markdown lines for the same (none where a GPU run measured no host speed)."""
+    if before is None or after is None:
+        return []
+    return ["", f"Host before: {before.line()}.", f"Host after: {after.line()}."]
+
+
 if __name__ == "__main__":
     print(measure_host_speed().line())

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from host_speed import measure_host_speed
+from host_speed import host_fields, host_lines, measure_host_speed
 from lerobot.configs.types import FeatureType, PolicyFeature
 
 RESULTS = Path(__file__).parent / "results"
@@ -185,8 +185,7 @@ def main() -> int:
         "eager_trunk_over_packed": packing_gains,
         "tamp_expert_per_action_ms": expert["median_ms"],
         "paper_gpu_ms": PAPER_GPU_MS,
-        "host_before": host_before and host_before.as_dict(),
-        "host_after": host_after and host_after.as_dict(),
+        **host_fields(host_before, host_after),
     }
     args.out.mkdir(parents=True, exist_ok=True)
     suffix = "" if args.device == "cpu" else f"_{args.device}"
@@ -217,8 +216,7 @@ def main() -> int:
             + ", ".join(f"{p} {r:.2f}x" for p, r in packing_gains.items())
             + "."
         )
-    if host_before and host_after:
-        lines += ["", f"Host before: {host_before.line()}.", f"Host after: {host_after.line()}."]
+    lines += host_lines(host_before, host_after)
     markdown = "\n".join(lines) + "\n"
     (args.out / f"policy_latency{suffix}.md").write_text(markdown)
     print(markdown)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from host_speed import measure_host_speed
+from host_speed import host_fields, host_lines, measure_host_speed
 
 RESULTS = Path(__file__).parent / "results"
 DATA = Path(__file__).parent / "data"
@@ -154,8 +154,7 @@ def main() -> int:
             {
                 "device": args.device,
                 "rows": rows,
-                "host_before": host_before and host_before.as_dict(),
-                "host_after": host_after and host_after.as_dict(),
+                **host_fields(host_before, host_after),
             },
             indent=2,
         )
@@ -175,8 +174,7 @@ def main() -> int:
             f"{r['data_s_per_step']:.3f} | {r['update_s_per_step']:.3f} | "
             f"{r['hours_per_100k_steps']:.1f} |"
         )
-    if host_before and host_after:
-        lines += ["", f"Host before: {host_before.line()}.", f"Host after: {host_after.line()}."]
+    lines += host_lines(host_before, host_after)
     markdown = "\n".join(lines) + "\n"
     (args.out / f"train_throughput{suffix}.md").write_text(markdown)
     print(markdown)
