@@ -3,6 +3,7 @@
 import json
 
 import av
+import pytest
 from PIL import Image
 
 from optimus_cli.main import main as optimus_main
@@ -31,5 +32,16 @@ def test_quickstart_runs_datagen_training_and_evaluation(tmp_path, capsys):
     config = json.loads((checkpoint / "config.json").read_text())
     assert config["gmm_min_std"] == 0.01 and config["ema_decay"] == 0.9999
     assert report["summaries"][1]["success_mean"] == 1.0
+    times = json.loads((tmp_path / "timings.json").read_text())
+    phases = ["TAMP expert video", "TAMP data generation", "training", "evaluation"]
+    assert list(times) == phases and all(seconds > 0 for seconds in times.values())
     out = capsys.readouterr().out
     assert "kept (requested)" in out and "TAMP expert" in out and "latency per action" in out
+    assert "| evaluation |" in out and "| total |" in out
+
+
+def test_quickstart_refuses_a_non_positive_episode_count(tmp_path):
+    argv = ["quickstart", "--out", str(tmp_path), "--eval-episodes", "0"]
+    with pytest.raises(SystemExit, match="--eval-episodes must be at least 1"):
+        optimus_main(argv)
+    assert not (tmp_path / "rollout").exists()  # refused before any work

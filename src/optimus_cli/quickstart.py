@@ -13,7 +13,8 @@
    10K steps (though not at 40K; ``benchmarks/results``). ``--paper-recipe`` trains the
    paper's instead;
 4. ``optimus-eval`` of the policy and of the TAMP expert on the dataset's validation
-   problems (``eval/``), ending in one table.
+   problems (``eval/``; the first ``--eval-episodes`` of them when given), ending in one
+   table, and the wall time of each phase (also in ``timings.json``).
 
 The defaults fit in the 30-minute budget on two CPU cores (26 minutes on the README's
 host while another job shared its cores); the same command scales up with
@@ -24,6 +25,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 DEFAULT_ENV = "Optimus/Stack-v0"
@@ -47,8 +50,35 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="the paper's GMM floor (1e-4) and no weight EMA, instead of the two above",
     )
     parser.add_argument("--eval-seeds", type=int, default=3)
+    parser.add_argument(
+        "--eval-episodes",
+        type=int,
+        default=None,
+        help="held-out problems to evaluate on (default: all of the dataset's)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/quickstart"))
+
+
+@dataclass
+class PhaseTimes:
+    """Wall seconds per phase; a phase reused from an interrupted run counts its reuse."""
+
+    seconds: dict[str, float] = field(default_factory=dict)
+    _started: float = field(default_factory=time.perf_counter, init=False, repr=False)
+
+    def mark(self, phase: str) -> None:
+        now = time.perf_counter()
+        self.seconds[phase] = now - self._started
+        self._started = now
+
+    def table(self) -> str:
+        rows = [f"| {phase} | {s / 60:.1f} |" for phase, s in self.seconds.items()]
+        total = sum(self.seconds.values()) / 60
+        return "\n".join(["| phase | minutes |", "|---|---:|", *rows, f"| total | {total:.1f} |"])
+
+    def as_dict(self) -> dict[str, float]:
+        return dict(self.seconds)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -59,8 +89,12 @@ def run(args: argparse.Namespace) -> int:
     from optimus_tamp.datagen.generate import generate
     from optimus_tamp.rollout import expert_rollout
 
+    if args.eval_episodes is not None and args.eval_episodes < 1:
+        raise SystemExit(f"--eval-episodes must be at least 1, got {args.eval_episodes}.")
     out = args.out.resolve()
+    times = PhaseTimes()
     print(format_summary(expert_rollout(DEFAULT_ENV, args.seed, out / "rollout")))
+    times.mark("TAMP expert video")
 
     dataset = out / "dataset"
     cameras = () if args.preset == "lowdim" else None
@@ -77,12 +111,16 @@ def run(args: argparse.Namespace) -> int:
         )
     )
     print(summary.table())
+    times.mark("TAMP data generation")
 
     train = out / "train"
     if _train(train, dataset, args) != 0:
         return 1
+    times.mark("training")
 
     episodes = _validation_count(dataset)
+    if args.eval_episodes is not None:
+        episodes = min(episodes, args.eval_episodes)
     eval_args = eval_parser().parse_args(
         [
             "--policy",
@@ -102,11 +140,15 @@ def run(args: argparse.Namespace) -> int:
     report = evaluate(eval_args)
     (out / "eval").mkdir(parents=True, exist_ok=True)
     (out / "eval" / "eval.json").write_text(json.dumps(report, indent=2))
+    times.mark("evaluation")
+    (out / "timings.json").write_text(json.dumps(times.as_dict(), indent=2))
     print(
         f"\n{DEFAULT_ENV}: {summary.kept} TAMP demos, {args.steps} training steps, "
         f"{episodes} held-out problems x {args.eval_seeds} seeds\n"
     )
     print(report["table"])
+    print()
+    print(times.table())
     return 0
 
 
