@@ -4,9 +4,11 @@ import json
 
 import numpy as np
 import pytest
+import torch
 
 from optimus_policy.evaluation.cli import main as eval_main
 from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
+from optimus_policy.evaluation.threads import rollout_threads, rollout_threads_for
 from optimus_policy.train import main as train_main
 from optimus_tamp.datagen.config import DatagenConfig
 from optimus_tamp.datagen.generate import generate
@@ -73,6 +75,7 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, tmp_path):
     assert len(report["episode_results"]) == 2
     assert report["videos"] and all(path.endswith(".mp4") for path in report["videos"])
     assert report["gripper_vote"] is False and report["most_likely_mode"] is False
+    assert report["torch_threads"] == rollout_threads_for("cpu", has_cameras=False)
 
     voted = tmp_path / "eval_vote"
     common = ["--policy", str(run), "--dataset", str(tamp_dataset), "--episodes", "1"]
@@ -128,3 +131,18 @@ def test_a_checkpoint_that_does_not_fit_the_env_fails_before_rolling_out():
     )
     with pytest.raises(ValueError, match=r"observation\.images\.wrist is not observed"):
         check_policy_fits_env(wrist, space, "Optimus/Stack-v0")
+
+
+def test_policies_without_cameras_roll_out_on_one_cpu_thread(monkeypatch):
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    before = torch.get_num_threads()
+    with rollout_threads("cpu", has_cameras=False) as threads:
+        assert threads == 1 and torch.get_num_threads() == 1
+    assert torch.get_num_threads() == before
+    assert rollout_threads_for("cpu", has_cameras=True) == before
+    assert rollout_threads_for("cuda", has_cameras=False) == before
+
+
+def test_a_set_omp_num_threads_is_kept(monkeypatch):
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")
+    assert rollout_threads_for("cpu", has_cameras=False) == torch.get_num_threads()

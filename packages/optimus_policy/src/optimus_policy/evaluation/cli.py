@@ -11,7 +11,8 @@ OPTIMUS-versus-TAMP comparison). ``--gripper-vote`` decides the gripper (the las
 dimension of every Optimus env) by the policy's whole predicted distribution instead of
 the sampled mode (``gripper_vote_dim``, common/gmm); ``--most-likely-mode`` acts with the
 highest-weight mode instead of a sampled one (``most_likely_mode``). Without either the
-protocol is the paper's. A policy trained with ``ema_decay`` acts with its weights' moving
+protocol is the paper's. A policy without cameras acts on one CPU thread
+(evaluation/threads). A policy trained with ``ema_decay`` acts with its weights' moving
 average (common/ema); ``--no-ema`` acts with its training weights instead, to compare the
 two on one checkpoint. Needs ``optimus-policy[sim]``.
 """
@@ -30,6 +31,7 @@ from optimus_policy.evaluation.compatibility import check_policy_fits_env
 from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
 from optimus_policy.evaluation.report import Summary, markdown, summarise
 from optimus_policy.evaluation.rollout import EpisodeResult, run_expert_episode, run_policy_episode
+from optimus_policy.evaluation.threads import rollout_threads
 
 
 def resolve_checkpoint(path: Path) -> Path:
@@ -128,25 +130,27 @@ def evaluate(args: argparse.Namespace) -> dict:
         env = _make_env(env_id, env_kwargs, args.videos)
         check_policy_fits_env(config.input_features, env.observation_space, env_id)
         results = []
-        for seed in seeds:
-            for problem in tqdm(
-                problems, desc=f"policy seed {seed}", unit="episode", total=len(problems)
-            ):
-                record = args.videos and seed == seeds[0]
-                results.append(
-                    run_policy_episode(
-                        env,
-                        policy,
-                        preprocessor,
-                        postprocessor,
-                        problem.sim_state,
-                        seed,
-                        problem.episode_index,
-                        record,
+        with rollout_threads(config.device, bool(config.camera_keys)) as threads:
+            for seed in seeds:
+                for problem in tqdm(
+                    problems, desc=f"policy seed {seed}", unit="episode", total=len(problems)
+                ):
+                    record = args.videos and seed == seeds[0]
+                    results.append(
+                        run_policy_episode(
+                            env,
+                            policy,
+                            preprocessor,
+                            postprocessor,
+                            problem.sim_state,
+                            seed,
+                            problem.episode_index,
+                            record,
+                        )
                     )
-                )
-            report["videos"] += _write_videos(results, args.out / "videos", config.type)
+                report["videos"] += _write_videos(results, args.out / "videos", config.type)
         env.close()
+        report["torch_threads"] = threads
         variant = ", all steps" if getattr(config, "supervise_all_steps", False) else ""
         variant += ", gripper vote" if args.gripper_vote else ""
         variant += ", most likely mode" if config.most_likely_mode else ""
