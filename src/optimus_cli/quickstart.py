@@ -16,8 +16,8 @@
    problems (``eval/``; the first ``--eval-episodes`` of them when given), ending in one
    table, and the wall time of each phase (also in ``timings.json``).
 
-The defaults fit in the 30-minute budget on two CPU cores (26 minutes on the README's
-host while another job shared its cores); the same command scales up with
+The defaults fit in the 30-minute budget on two CPU cores (20.9 minutes on the README's
+host, its first 9 beside another job); the same command scales up with
 ``--num-demos 1000 --steps 100000 --preset 30M --device cuda``.
 """
 
