@@ -3,10 +3,10 @@
 A policy without cameras steps through matrix products of a few hundred columns at batch
 size one: too small to split between threads. With torch's default of one thread per
 core, each product waits for its slowest thread, and when another job holds a core that
-thread is descheduled. On the 2-core host, with a training job beside it, the ``lowdim``
-Transformer-GMM took 48 ms per action (p90 183 ms) on two threads and 19 ms (p90 28 ms) on
-one. So its rollouts run on one thread, as ``optimus train`` trains it; ``OMP_NUM_THREADS``,
-when set, is kept instead.
+thread is descheduled. On the 2-core host, beside a training run and another evaluation,
+the ``lowdim`` Transformer-GMM took 48 ms per action (p90 183 ms) on two threads and 19 ms
+(p90 28 ms) on one; alone, 7.1 and 7.3 ms. So its rollouts run on one thread, as
+``optimus train`` trains it; ``OMP_NUM_THREADS``, when set, is kept instead.
 """
 
 from __future__ import annotations
