@@ -133,16 +133,24 @@ def test_a_checkpoint_that_does_not_fit_the_env_fails_before_rolling_out():
         check_policy_fits_env(wrist, space, "Optimus/Stack-v0")
 
 
-def test_policies_without_cameras_roll_out_on_one_cpu_thread(monkeypatch):
+@pytest.fixture
+def two_torch_threads():
+    """Two intra-op threads for the test, so that a rule answering 1 cannot pass by chance."""
+    previous = torch.get_num_threads()
+    torch.set_num_threads(2)
+    yield 2
+    torch.set_num_threads(previous)
+
+
+def test_policies_without_cameras_roll_out_on_one_cpu_thread(monkeypatch, two_torch_threads):
     monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
-    before = torch.get_num_threads()
     with rollout_threads("cpu", has_cameras=False) as threads:
         assert threads == 1 and torch.get_num_threads() == 1
-    assert torch.get_num_threads() == before
-    assert rollout_threads_for("cpu", has_cameras=True) == before
-    assert rollout_threads_for("cuda", has_cameras=False) == before
+    assert torch.get_num_threads() == two_torch_threads
+    assert rollout_threads_for("cpu", has_cameras=True) == two_torch_threads
+    assert rollout_threads_for("cuda", has_cameras=False) == two_torch_threads
 
 
-def test_a_set_omp_num_threads_is_kept(monkeypatch):
+def test_a_set_omp_num_threads_is_kept(monkeypatch, two_torch_threads):
     monkeypatch.setenv("OMP_NUM_THREADS", "2")
-    assert rollout_threads_for("cpu", has_cameras=False) == torch.get_num_threads()
+    assert rollout_threads_for("cpu", has_cameras=False) == two_torch_threads
