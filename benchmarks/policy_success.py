@@ -12,7 +12,9 @@
 2. Each policy type trained with ``lerobot-train`` (through ``optimus train``: the train
    episodes, batch 16, the paper's optimiser and schedule) for ``--steps`` (the
    Transformer-GMM) or ``--baseline-steps``; runs live in ``benchmarks/runs/``, a finished
-   run is reused and a killed one resumed from its last checkpoint. ``--decay-steps``
+   run is reused and a killed one resumed from its last checkpoint, and a new step count
+   continues the longest shorter run of the same recipe (``optimus train --continue-from``)
+   in a directory of its own. ``--decay-steps``
    shortens the learning-rate decay (the paper's is 100K steps), ``--batch-size`` and
    ``--lr`` (the peak; it decays to a tenth, as the paper's) change the rest; ``--run
    KIND=DIR`` evaluates an existing training output for that policy type instead (for
@@ -43,6 +45,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -114,14 +117,20 @@ def train(
     from optimus_policy.train import checkpoint_step, last_checkpoint
     from optimus_policy.train import main as train_main
 
-    name = f"{root.name}_{kind}_{preset}_{steps}{recipe.suffix}"
-    run = (RUNS / (name + ("_allsteps" if all_steps else ""))).resolve()
+    head, tail = f"{root.name}_{kind}_{preset}_", recipe.suffix + ("_allsteps" if all_steps else "")
+    run = (RUNS / f"{head}{steps}{tail}").resolve()
     checkpoint = last_checkpoint(run)
     if checkpoint is not None and checkpoint_step(checkpoint) >= steps:
         return run
     if checkpoint is not None:  # a killed run: go on from its last checkpoint
         if train_main(["--dataset", str(root), "--out", str(run), "--resume"]) != 0:
             raise RuntimeError(f"Resuming {run} failed; see its log above.")
+        return run
+    if (shorter := longest_shorter_run(head, tail, steps)) is not None:
+        print(f"Continuing {shorter.name} to {steps} steps in {run.name}.", flush=True)
+        command = ["--dataset", str(root), "--continue-from", str(shorter), "--out", str(run)]
+        if train_main([*command, "--steps", str(steps)]) != 0:
+            raise RuntimeError(f"Continuing {shorter} into {run} failed; see its log above.")
         return run
     command = [
         "--dataset",
@@ -249,6 +258,25 @@ def averaged_model(run: Path, last: int) -> Path:
     return out
 
 
+def longest_shorter_run(head: str, tail: str, steps: int) -> Path | None:
+    """The finished run of the same recipe with the most steps below ``steps``, if any.
+
+    Continuing it (``optimus train --continue-from``) trains what a fresh run would, since
+    the schedule's length is its own (100K steps) and not the run's, and saves the hours.
+    """
+    from optimus_policy.train import checkpoint_step, last_checkpoint
+
+    pattern = re.compile(re.escape(head) + r"(\d+)" + re.escape(tail))
+    found = []
+    for candidate in RUNS.glob(f"{head}*{tail}"):
+        match = pattern.fullmatch(candidate.name)
+        planned = int(match[1]) if match else steps
+        checkpoint = last_checkpoint(candidate) if planned < steps else None
+        if checkpoint is not None and checkpoint_step(checkpoint) >= planned:  # finished
+            found.append((planned, candidate.resolve()))
+    return max(found)[1] if found else None
+
+
 def training_record(run: Path) -> dict:
     """What the run's last checkpoint says about its training: steps, batch, schedule."""
     from optimus_policy.train import checkpoint_step, last_checkpoint
@@ -257,6 +285,7 @@ def training_record(run: Path) -> dict:
     if checkpoint is None:
         raise FileNotFoundError(f"{run} has no checkpoints/last to evaluate.")
     config = json.loads((checkpoint / "train_config.json").read_text())
+    origin = run / "continued_from.json"  # optimus train --continue-from
     return {
         "run": str(run),
         "steps": checkpoint_step(checkpoint),
@@ -265,6 +294,7 @@ def training_record(run: Path) -> dict:
         "scheduler": config["scheduler"],
         "gmm_min_std": config["policy"].get("gmm_min_std"),
         "ema_decay": config["policy"].get("ema_decay"),
+        "continued_from": json.loads(origin.read_text()) if origin.exists() else None,
     }
 
 

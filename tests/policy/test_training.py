@@ -122,6 +122,51 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(state_dataset, tmp_
     assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["000002", "000004", "last"]
 
 
+def test_a_finished_run_continues_into_a_new_directory_as_one_longer_run(state_dataset, tmp_path):
+    """``--continue-from`` trains a 2-step run on to 4 steps in a new directory: the short
+    run is left as it was, and the weights equal those of a run that trained 4 steps.
+
+    Dropout is off because LeRobot's resume is exact only without it: the resumed run builds
+    a new DataLoader iterator after restoring the RNG, and the iterator draws its base seed
+    from torch's global generator, which shifts the dropout masks (a probe found the same
+    3e-4 drift for ``--resume`` in place, and none between the two resumes)."""
+    from safetensors.torch import load_file
+
+    from optimus_policy.train import checkpoint_step, continue_run, last_checkpoint
+    from optimus_policy.train import main as train_main
+
+    def common(out):
+        return ["--dataset", str(state_dataset), "--repo-id", "test/synthetic", "--out", str(out)]
+
+    flags = ["--preset", "lowdim", "--num-workers", "0", "--device", "cpu", "--save-freq", "2"]
+    no_dropout = ["--", "--policy.dropout=0.0"]
+    short, longer, straight = tmp_path / "short", tmp_path / "longer", tmp_path / "straight"
+    assert train_main([*common(short), *flags, "--steps", "2", *no_dropout]) == 0
+    assert train_main([*common(longer), "--continue-from", str(short), "--steps", "4"]) == 0
+    assert train_main([*common(straight), *flags, "--steps", "4", *no_dropout]) == 0
+
+    assert sorted(p.name for p in (short / "checkpoints").iterdir()) == ["000002", "last"]
+    assert checkpoint_step(last_checkpoint(longer)) == 4
+    saved = json.loads((last_checkpoint(longer) / "train_config.json").read_text())
+    assert saved["steps"] == 4 and saved["output_dir"] == str(longer.resolve())
+    origin = json.loads((longer / "continued_from.json").read_text())
+    assert origin == {"run": str(short.resolve()), "step": 2}
+    continued = load_file(last_checkpoint(longer) / "model.safetensors")
+    reference = load_file(last_checkpoint(straight) / "model.safetensors")
+    first = load_file(last_checkpoint(short) / "model.safetensors")
+    assert continued.keys() == reference.keys()
+    assert not all(torch.equal(continued[k], first[k]) for k in continued)
+    for name, tensor in reference.items():
+        assert torch.equal(continued[name], tensor), name
+
+    with pytest.raises(FileExistsError, match="not empty"):
+        continue_run(short, longer, 6)
+    with pytest.raises(ValueError, match="already at step 2"):
+        continue_run(short, tmp_path / "new", 2)
+    with pytest.raises(FileNotFoundError, match="no checkpoints"):
+        continue_run(tmp_path / "new", tmp_path / "newer", 6)
+
+
 def test_only_optimus_train_takes_lerobot_flags():
     from optimus_cli.main import main as optimus_main
 

@@ -5,6 +5,8 @@
 
 It runs ``lerobot-train`` (no training loop of ours) and prints the exact command, so the
 run can be reproduced or extended with any LeRobot flag (``--`` passes the rest through).
+``--resume`` continues a killed run in place; ``--continue-from SHORTER_RUN --steps N``
+trains a finished run on to ``N`` steps in a new ``--out``, leaving the shorter one as it was.
 What this wrapper adds: plugin discovery of the Optimus policies, training on the dataset's
 *train* episodes only (the validation ones stay unseen for ``optimus-eval``), the paper's
 batch size (16), no Hub push and no W&B, and CUDA with bf16 autocast when a GPU is present.
@@ -14,8 +16,10 @@ The optimiser, schedule and gradient clipping come from the policy's LeRobot pre
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shlex
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -82,6 +86,40 @@ def checkpoint_step(checkpoint: Path) -> int:
     return int(json.loads(state.read_text())["step"])
 
 
+def continue_run(source: Path, out: Path, steps: int) -> Path:
+    """Start run dir ``out`` from the last checkpoint of ``source``, to go on to ``steps``.
+
+    Why a copy rather than ``--resume`` in place: a benchmark's run of 40K steps stays what
+    it is, and its 80K continuation gets its own directory and checkpoints. LeRobot's resume
+    restores the optimiser, scheduler, RNG and data order, and our schedule's length is its
+    own (``decay_steps``), not the run's, so the continued run trains as one run of
+    ``steps`` would. The copied ``train_config.json`` gets the new ``output_dir`` and
+    ``steps``, so that a continuation killed before its first checkpoint resumes with
+    ``--resume`` alone; ``continued_from.json`` records where it came from.
+    """
+    checkpoint = last_checkpoint(source)
+    if checkpoint is None:
+        raise FileNotFoundError(
+            f"{source} has no checkpoints/last/pretrained_model/train_config.json to continue."
+        )
+    step = checkpoint_step(checkpoint)
+    if steps <= step:
+        raise ValueError(f"{source} is already at step {step}; give --steps above it.")
+    if out.exists() and any(out.iterdir()):
+        raise FileExistsError(f"{out} is not empty; continue into a new --out, or --resume it.")
+    step_dir = checkpoint.parent.resolve()
+    copied = out / "checkpoints" / step_dir.name
+    shutil.copytree(step_dir, copied)
+    (out / "checkpoints" / "last").symlink_to(step_dir.name)
+    config_path = copied / "pretrained_model" / "train_config.json"
+    config = json.loads(config_path.read_text())
+    config |= {"output_dir": str(out.resolve()), "steps": steps}
+    config_path.write_text(json.dumps(config, indent=4))
+    record = {"run": str(source.resolve()), "step": step}
+    (out / "continued_from.json").write_text(json.dumps(record, indent=2))
+    return out
+
+
 def resume_command(out: Path, extra: list[str]) -> list[str]:
     """``lerobot-train --resume`` from the last checkpoint of ``out``, as LeRobot documents."""
     checkpoint = last_checkpoint(out)
@@ -136,10 +174,19 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--log-freq", type=int, default=200)
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--out", type=Path, required=True, help="LeRobot output_dir (new)")
-    parser.add_argument(
+    start = parser.add_mutually_exclusive_group()
+    start.add_argument(
         "--resume",
         action="store_true",
         help="continue the run in --out from its last checkpoint (other flags are ignored)",
+    )
+    start.add_argument(
+        "--continue-from",
+        type=Path,
+        default=None,
+        metavar="RUN",
+        help="train RUN's last checkpoint on to --steps in the new --out, with RUN's saved "
+        "config (flags other than --steps are ignored); RUN is kept as it was",
     )
     return parser
 
@@ -153,9 +200,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _trains_lowdim_on_cpu(args: argparse.Namespace) -> bool:
     """Whether this run (a resumed one as saved) trains the ``lowdim`` preset on the CPU."""
-    if args.resume:
-        import json
-
+    if args.resume or args.continue_from:
         checkpoint = last_checkpoint(args.out)
         if checkpoint is None:  # resume_command has already said why
             return False
@@ -166,7 +211,10 @@ def _trains_lowdim_on_cpu(args: argparse.Namespace) -> bool:
 
 def run(args: argparse.Namespace, extra: list[str]) -> int:
     """Run ``lerobot-train`` for parsed ``args`` plus ``extra`` LeRobot flags."""
-    command = resume_command(args.out, extra) if args.resume else lerobot_train_command(args, extra)
+    if args.continue_from is not None:
+        continue_run(args.continue_from, args.out, args.steps)
+    resuming = args.resume or args.continue_from is not None
+    command = resume_command(args.out, extra) if resuming else lerobot_train_command(args, extra)
     printable = [shlex.quote(c) for c in command]
     print("Running:", " ".join(printable), flush=True)
     env = os.environ | {"HF_HUB_OFFLINE": os.environ.get("HF_HUB_OFFLINE", "1")}
