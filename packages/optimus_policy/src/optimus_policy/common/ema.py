@@ -9,9 +9,10 @@ the new weights by ``1 - decay``, so it covers the last ``~1 / (1 - decay)`` ste
 
 Measured on Stack (lowdim Transformer-GMM, ``gmm_min_std=0.01``, decay 0.9999, one
 run): acting with the average lifted success from 64% to 88% at 10K steps (50 problems,
-one seed), but lowered it from 97.3% to 85.3% at 40K (three seeds). Whether it pays
-depends on where training is, so ``optimus-eval --no-ema`` scores the training weights
-of the same checkpoint.
+one seed), but lowered it from 97.3% to 85.3% at 40K (three seeds). With the paper's
+floor (1e-4) it lifted 6% to 84% at 20K steps but cost 95.3% against 90.0% at 100K.
+Whether it pays depends on where training is, so ``optimus-eval --no-ema`` scores the
+training weights of the same checkpoint.
 
 How it fits LeRobot without a custom training loop: ``lerobot-train`` calls
 ``policy.update()`` after every optimiser step, where the policy folds its weights in.
