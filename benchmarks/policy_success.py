@@ -3,7 +3,7 @@
     uv run python benchmarks/policy_success.py [--steps 40000] [--baseline-steps 10000]
         [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote [KIND ...]]
         [--supervise-all-steps] [--average-last N] [--ema-decay D] [--gmm-min-std S]
-        [--run KIND=TRAIN_OUTPUT_DIR ...]
+        [--train-seed N] [--run KIND=TRAIN_OUTPUT_DIR ...]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
    generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.1, and
@@ -24,6 +24,10 @@
    ``--ema-decay`` trains every policy with an exponential moving average of its weights
    (``ema_decay``, common/ema), and ``--gmm-min-std`` raises the floor of the GMM scales
    in training (``gmm_min_std``, the paper's 1e-4); both go into the run names.
+   ``--train-seed`` trains another run of the same recipe (LeRobot's ``--seed``, which
+   draws the initial weights, the data order and the dropout masks; the default is
+   1000), so a success rate can be checked across training runs and not only across
+   evaluation seeds; it goes into the run names too.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
    from the same states (unless ``--no-expert``). ``--gripper-vote`` adds a second row
    per policy, evaluated with ``optimus-eval --gripper-vote``; ``--gripper-vote KIND ...``
@@ -65,6 +69,7 @@ class Recipe:
     decay_steps: int | None = None  # None: the policy's default, 100K
     gmm_min_std: float | None = None  # None: the policy's default, 1e-4
     ema_decay: float | None = None  # None: no weight average
+    seed: int | None = None  # None: optimus train's default, 1000
 
     @property
     def suffix(self) -> str:
@@ -74,6 +79,7 @@ class Recipe:
         parts += [] if self.decay_steps is None else [f"decay{self.decay_steps}"]
         parts += [] if self.gmm_min_std is None else [f"minstd{self.gmm_min_std:g}"]
         parts += [] if self.ema_decay is None else [f"ema{self.ema_decay:g}"]
+        parts += [] if self.seed is None else [f"seed{self.seed}"]
         return "".join(f"_{p}" for p in parts)
 
     def policy_flags(self) -> list[str]:
@@ -159,6 +165,8 @@ def train(
         command += ["--decay-steps", str(recipe.decay_steps)]
     if recipe.lr is not None:
         command += ["--lr", str(recipe.lr)]
+    if recipe.seed is not None:
+        command += ["--seed", str(recipe.seed)]
     # LeRobot flags: optimus train passes what follows "--" through.
     lerobot_flags = recipe.policy_flags()
     lerobot_flags += ["--policy.supervise_all_steps=true"] if all_steps else []
@@ -294,6 +302,7 @@ def training_record(run: Path) -> dict:
         "scheduler": config["scheduler"],
         "gmm_min_std": config["policy"].get("gmm_min_std"),
         "ema_decay": config["policy"].get("ema_decay"),
+        "seed": config["seed"],
         "continued_from": json.loads(origin.read_text()) if origin.exists() else None,
     }
 
@@ -379,6 +388,12 @@ def main() -> int:
         "--gmm-min-std", type=float, default=None, help="GMM scale floor in training (1e-4)"
     )
     parser.add_argument(
+        "--train-seed",
+        type=int,
+        default=None,
+        help="LeRobot's training seed (default 1000): another run of the same recipe",
+    )
+    parser.add_argument(
         "--no-expert", action="store_true", help="no TAMP expert row (another table has it)"
     )
     parser.add_argument("--device", default=None)
@@ -396,7 +411,14 @@ def main() -> int:
     if unused := sorted(voting - set(args.policies)):
         raise SystemExit(f"--gripper-vote names {unused}, which --policies leaves out.")
     training, skipped = {}, []
-    recipe = Recipe(args.batch_size, args.lr, args.decay_steps, args.gmm_min_std, args.ema_decay)
+    recipe = Recipe(
+        batch_size=args.batch_size,
+        lr=args.lr,
+        decay_steps=args.decay_steps,
+        gmm_min_std=args.gmm_min_std,
+        ema_decay=args.ema_decay,
+        seed=args.train_seed,
+    )
     entries = [(kind, False) for kind in args.policies]
     if args.supervise_all_steps:
         if POLICIES[0] not in args.policies:
@@ -461,6 +483,7 @@ def main() -> int:
             f"decayed over {t['scheduler']['decay_steps']} steps"
             + ("" if t["gmm_min_std"] in (None, 1e-4) else f", GMM scale floor {t['gmm_min_std']}")
             + ("" if t["ema_decay"] is None else f", weight EMA {t['ema_decay']:g}")
+            + f", training seed {t['seed']}"
             for k, t in training.items()
         )
         + "\n\n"
