@@ -1,0 +1,303 @@
+"""The policy leaderboard: every committed ``policy_success`` result in one table and plot.
+
+    uv run python benchmarks/leaderboard.py [--results benchmarks/results]
+
+``policy_success.py`` writes one report per recipe and training length (the paper's
+recipe at 20K-100K steps, a raised GMM floor, a faster schedule, the baselines), each in
+its own ``--out`` directory. This script reads them all, without evaluating anything,
+and writes ``benchmarks/results/leaderboard.{json,md,png}``:
+
+- a headline table with the best row of each method and training recipe;
+- the full table, one row per method, recipe, way of acting (training weights or their
+  EMA, with the gripper vote, a checkpoint average) and training length;
+- success against training steps for each of them, with the 95% intervals over
+  evaluation seeds, the issue's 95% target and the TAMP expert.
+
+Reports on different data (demos, action noise, preset, problems or seeds) are never
+mixed: each such condition gets tables and a plot of its own. A row's training facts
+come from the report's ``training`` record (the run's own saved config), not from its
+directory name.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+RESULTS = Path(__file__).parent / "results"
+TARGET = 0.95
+EXPERT = "TAMP expert"
+METHOD_ORDER = ("optimus_transformer_gmm", "optimus_bet", "optimus_bc_mlp", "optimus_bc_rnn")
+PAPER = {"lr": 1e-4, "decay_steps": 100_000, "gmm_min_std": 1e-4, "batch_size": 16, "seed": 1000}
+GMM_HEADS = ("optimus_transformer_gmm", "optimus_bc_mlp", "optimus_bc_rnn")
+NAME = re.compile(r"(?P<kind>[\w]+) \((?P<preset>[\w]+)(?P<qualifiers>(, [^,()]+)*)\)")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """What a success rate is measured on; rows of different conditions never share a table."""
+
+    demos: int
+    action_noise: float
+    action_noise_rotation: float | None
+    preset: str
+    episodes: int
+    seeds: int
+
+    def title(self) -> str:
+        rotation = (
+            ""
+            if self.action_noise_rotation is None
+            else f" ({self.action_noise_rotation:g} on rotations)"
+        )
+        return (
+            f"Optimus/Stack-v0, {self.demos} TAMP demos with action noise {self.action_noise:g}"
+            f"{rotation}, preset {self.preset}, "
+            f"{self.episodes} held-out problems x {self.seeds} seeds"
+        )
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One evaluated policy (or the expert) of one report."""
+
+    method: str
+    recipe: str  # how it was trained, relative to the paper's recipe
+    acting: str  # how it acted: training weights or their EMA, vote, averaging
+    steps: int | None  # training steps; None for the expert
+    success_mean: float
+    success_ci95: tuple[float, float] | None
+    success_per_seed: list[float]
+    source: str  # the report's markdown, relative to the results directory
+
+    @property
+    def series(self) -> tuple[str, str, str]:
+        return (self.method, self.recipe, self.acting)
+
+
+def recipe_label(kind: str, training: dict, qualifiers: list[str]) -> str:
+    """The ways ``training`` differs from the paper's recipe, or ``"paper"``."""
+    differences = []
+    if training["lr"] != PAPER["lr"]:
+        differences.append(f"lr {training['lr']:g}")
+    if training["scheduler"]["decay_steps"] != PAPER["decay_steps"]:
+        differences.append(f"decay {training['scheduler']['decay_steps'] // 1000}K")
+    floor = training.get("gmm_min_std")
+    if kind in GMM_HEADS and floor not in (None, PAPER["gmm_min_std"]):
+        differences.append(f"GMM floor {floor:g}")
+    if training["batch_size"] != PAPER["batch_size"]:
+        differences.append(f"batch {training['batch_size']}")
+    if "all steps" in qualifiers:
+        differences.append("loss on all steps")
+    seed = training.get("seed", PAPER["seed"])  # reports before the seed was recorded
+    if seed != PAPER["seed"]:
+        differences.append(f"training seed {seed}")
+    label = ", ".join(differences) or "paper"
+    # The average never feeds back into training, but a run that keeps one is another
+    # training run than one that does not, so its rows form a series of their own.
+    ema = training.get("ema_decay")
+    return label if ema is None else f"{label} + EMA {ema:g}"
+
+
+def acting_label(qualifiers: list[str]) -> str:
+    """How the policy acted: its training weights or their EMA, plus the rollout options."""
+    ema = any(q.startswith("EMA ") for q in qualifiers)
+    parts = ["EMA" if ema else "training weights"]
+    parts += [
+        q for q in qualifiers if q not in ("all steps", "no EMA") and not q.startswith("EMA ")
+    ]
+    return ", ".join(parts)
+
+
+def entries_of(report: dict, source: str) -> list[Entry]:
+    """The rows of one ``policy_success.json``."""
+    entries = []
+    for summary in report["summaries"]:
+        ci = summary["success_ci95"]
+        common = {
+            "success_mean": summary["success_mean"],
+            "success_ci95": None if ci is None else (ci[0], ci[1]),
+            "success_per_seed": summary["success_per_seed"],
+            "source": source,
+        }
+        if summary["name"] == EXPERT:
+            entries.append(Entry(EXPERT, "-", "-", None, **common))
+            continue
+        match = NAME.fullmatch(summary["name"])
+        if match is None:
+            raise ValueError(
+                f"{source}: cannot read the agent name {summary['name']!r}; expected "
+                "'KIND (PRESET, qualifier, ...)' as optimus-eval writes it."
+            )
+        kind = match["kind"]
+        qualifiers = [q for q in match["qualifiers"].split(", ") if q]
+        key = kind + (" (all steps)" if "all steps" in qualifiers else "")
+        if key not in report["training"]:
+            raise ValueError(f"{source}: {summary['name']!r} has no training record {key!r}.")
+        training = report["training"][key]
+        entries.append(
+            Entry(
+                kind,
+                recipe_label(kind, training, qualifiers),
+                acting_label(qualifiers),
+                training["steps"],
+                **common,
+            )
+        )
+    return entries
+
+
+def collect(results: Path) -> dict[Condition, list[Entry]]:
+    """Every report under ``results``, by condition, with exact repeats dropped."""
+    by_condition: dict[Condition, dict[tuple, Entry]] = {}
+    reports = sorted(results.rglob("policy_success.json"))
+    if not reports:
+        raise FileNotFoundError(
+            f"No policy_success.json under {results}; run benchmarks/policy_success.py first."
+        )
+    for path in reports:
+        report = json.loads(path.read_text())
+        condition = Condition(
+            report["demos"],
+            report["action_noise"],
+            report.get("action_noise_rotation"),
+            report["preset"],
+            report["episodes"],
+            report["seeds"],
+        )
+        rows = by_condition.setdefault(condition, {})
+        source = str(path.with_suffix(".md").relative_to(results))
+        for entry in entries_of(report, source):
+            # The expert, and a run's cached evaluation, can appear in several reports.
+            key = (*entry.series, entry.steps, entry.success_mean, tuple(entry.success_per_seed))
+            rows.setdefault(key, entry)
+    return {c: sorted(rows.values(), key=_order) for c, rows in by_condition.items()}
+
+
+def _order(entry: Entry) -> tuple:
+    method = METHOD_ORDER.index(entry.method) if entry.method in METHOD_ORDER else len(METHOD_ORDER)
+    paper_first = not entry.recipe.startswith("paper")
+    return (method, paper_first, entry.recipe, entry.acting, entry.steps or 0)
+
+
+def headline(entries: list[Entry]) -> list[Entry]:
+    """The best row of each method and recipe (the fewer steps on a tie)."""
+    best: dict[tuple[str, str], Entry] = {}
+    for entry in entries:
+        key = (entry.method, entry.recipe)
+        held = best.get(key)
+        if held is None or (entry.success_mean, -(entry.steps or 0)) > (
+            held.success_mean,
+            -(held.steps or 0),
+        ):
+            best[key] = entry
+    return sorted(best.values(), key=_order)
+
+
+def markdown_table(entries: list[Entry]) -> list[str]:
+    lines = [
+        "| method | recipe | acting with | steps | success | 95% CI | per seed | results |",
+        "|---|---|---|---:|---:|---|---|---|",
+    ]
+    for e in entries:
+        ci = (
+            "n/a"
+            if e.success_ci95 is None
+            else f"[{100 * e.success_ci95[0]:.1f}, {100 * e.success_ci95[1]:.1f}]"
+        )
+        per_seed = " / ".join(f"{100 * r:.0f}" for r in e.success_per_seed)
+        steps = "-" if e.steps is None else f"{e.steps // 1000}K"
+        lines.append(
+            f"| {e.method} | {e.recipe} | {e.acting} | {steps} | {100 * e.success_mean:.1f}% "
+            f"| {ci} | {per_seed} | `{e.source}` |"
+        )
+    return lines
+
+
+def plot(condition: Condition, entries: list[Entry], path: Path) -> None:
+    """Success against training steps: a colour per method and recipe, dashed for the EMA.
+
+    Rollout options (gripper vote, checkpoint averages) stay in the tables, so that each
+    recipe has at most two lines.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    series: dict[tuple[str, str, str], list[Entry]] = {}
+    for entry in entries:
+        if entry.method != EXPERT and entry.acting in ("training weights", "EMA"):
+            series.setdefault(entry.series, []).append(entry)
+    recipes = list(dict.fromkeys((method, recipe) for method, recipe, _ in series))
+    colours = plt.get_cmap("tab10")
+    figure, axis = plt.subplots(figsize=(11, 5))
+    for (method, recipe, acting), points in series.items():
+        points.sort(key=lambda e: e.steps or 0)
+        intervals = [e.success_ci95 or (e.success_mean,) * 2 for e in points]
+        axis.errorbar(
+            [e.steps / 1000 for e in points],
+            [100 * e.success_mean for e in points],
+            yerr=[
+                [100 * (e.success_mean - ci[0]) for e, ci in zip(points, intervals, strict=True)],
+                [100 * (ci[1] - e.success_mean) for e, ci in zip(points, intervals, strict=True)],
+            ],
+            color=colours(recipes.index((method, recipe)) % 10),
+            linestyle="--" if acting == "EMA" else "-",
+            marker="s" if acting == "EMA" else "o",
+            capsize=3,
+            label=f"{method.removeprefix('optimus_')} ({recipe}; {acting})",
+        )
+    expert = next((e for e in entries if e.method == EXPERT), None)
+    if expert is not None:
+        axis.axhline(100 * expert.success_mean, color="grey", linewidth=1, label=EXPERT)
+    axis.axhline(100 * TARGET, color="k", linestyle=":", linewidth=1, label="target 95%")
+    axis.set(
+        xlabel="training steps (thousands)",
+        ylabel="success (%)",
+        ylim=(-2, 105),
+        title=condition.title().replace(", preset", ",\npreset"),
+    )
+    axis.title.set_fontsize(9)
+    axis.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--results", type=Path, default=RESULTS)
+    args = parser.parse_args()
+    conditions = collect(args.results)
+    lines = ["# Policy leaderboard", ""]
+    lines += [
+        "Generated by `benchmarks/leaderboard.py` from every `policy_success.json` under "
+        "`benchmarks/results/`. Recipe: how the run differs from the paper's (AdamW at 1e-4 "
+        "decayed linearly to 1e-5 over 100K steps, batch 16, GMM scale floor 1e-4, training "
+        "seed 1000). Acting with: the training weights or their EMA, and rollout options.",
+        "",
+    ]
+    report = []
+    for index, (condition, entries) in enumerate(conditions.items()):
+        suffix = "" if index == 0 else f"_{index}"
+        png = args.results / f"leaderboard{suffix}.png"
+        plot(condition, entries, png)
+        lines += [f"## {condition.title()}", "", "Best row of each method and recipe:", ""]
+        lines += markdown_table(headline(entries))
+        lines += ["", "Every row:", ""]
+        lines += markdown_table(entries)
+        lines += ["", f"![success against training steps]({png.name})", ""]
+        report.append({"condition": asdict(condition), "entries": [asdict(e) for e in entries]})
+    (args.results / "leaderboard.json").write_text(json.dumps(report, indent=2))
+    markdown = "\n".join(lines)
+    (args.results / "leaderboard.md").write_text(markdown)
+    print(markdown)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

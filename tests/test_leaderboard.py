@@ -1,0 +1,107 @@
+"""benchmarks/leaderboard.py: the committed results read back, labelled and kept apart."""
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).parents[1] / "benchmarks"
+_spec = importlib.util.spec_from_file_location("leaderboard", BENCHMARKS / "leaderboard.py")
+leaderboard = importlib.util.module_from_spec(_spec)
+sys.modules["leaderboard"] = leaderboard  # dataclasses look their module up there
+_spec.loader.exec_module(leaderboard)
+
+PAPER_TRAINING = {
+    "steps": 40000,
+    "batch_size": 16,
+    "lr": 1e-4,
+    "scheduler": {"decay_steps": 100000},
+    "gmm_min_std": 1e-4,
+    "ema_decay": None,
+    "seed": 1000,
+}
+
+
+def report(demos: int, summaries: list[dict], training: dict) -> dict:
+    return {
+        "demos": demos,
+        "action_noise": 0.1,
+        "action_noise_rotation": 0.02,
+        "preset": "lowdim",
+        "episodes": 50,
+        "seeds": 3,
+        "training": training,
+        "summaries": summaries,
+    }
+
+
+def summary(name: str, per_seed: list[float]) -> dict:
+    mean = sum(per_seed) / len(per_seed)
+    return {
+        "name": name,
+        "success_mean": mean,
+        "success_ci95": [mean, mean],
+        "success_per_seed": per_seed,
+    }
+
+
+def test_every_committed_report_is_read_with_its_own_success_rates():
+    conditions = leaderboard.collect(BENCHMARKS / "results")
+    entries = [e for rows in conditions.values() for e in rows]
+    for path in (BENCHMARKS / "results").rglob("policy_success.json"):
+        source = str(path.with_suffix(".md").relative_to(BENCHMARKS / "results"))
+        for s in json.loads(path.read_text())["summaries"]:
+            assert any(
+                e.success_per_seed == s["success_per_seed"] and e.success_mean == s["success_mean"]
+                for e in entries
+                if e.source == source or e.method == leaderboard.EXPERT
+            ), (path, s["name"])
+
+
+def test_recipes_are_labelled_by_how_they_differ_from_the_paper():
+    ema = PAPER_TRAINING | {"ema_decay": 0.9999}
+    assert leaderboard.recipe_label("optimus_transformer_gmm", PAPER_TRAINING, []) == "paper"
+    assert leaderboard.recipe_label("optimus_bet", PAPER_TRAINING | {"gmm_min_std": None}, []) == (
+        "paper"
+    )
+    floor = ema | {"gmm_min_std": 0.01, "seed": 1}
+    assert leaderboard.recipe_label("optimus_transformer_gmm", floor, ["all steps"]) == (
+        "GMM floor 0.01, loss on all steps, training seed 1 + EMA 0.9999"
+    )
+    assert leaderboard.acting_label(["no EMA", "gripper vote"]) == "training weights, gripper vote"
+    assert leaderboard.acting_label(["EMA 0.9999"]) == "EMA"
+
+
+def test_reports_on_other_data_get_their_own_table_and_repeats_are_dropped(tmp_path):
+    gmm = {"optimus_transformer_gmm": PAPER_TRAINING}
+    rows = [
+        summary("optimus_transformer_gmm (lowdim)", [0.8, 0.9, 1.0]),
+        summary("TAMP expert", [1.0] * 3),
+    ]
+    for name, demos in (("a", 1000), ("b", 1000), ("c", 300)):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "policy_success.json").write_text(json.dumps(report(demos, rows, gmm)))
+
+    conditions = leaderboard.collect(tmp_path)
+    assert sorted(c.demos for c in conditions) == [300, 1000]
+    for entries in conditions.values():
+        assert [e.method for e in entries] == ["optimus_transformer_gmm", "TAMP expert"]
+    best = leaderboard.headline(next(iter(conditions.values())))
+    assert best[0].steps == 40000 and best[0].success_mean == pytest.approx(0.9)
+
+
+def test_an_unreadable_agent_name_or_a_missing_training_record_fails_loudly(tmp_path):
+    (tmp_path / "policy_success.json").write_text(
+        json.dumps(report(1000, [summary("a policy of mine", [1.0])], {}))
+    )
+    with pytest.raises(ValueError, match="cannot read the agent name 'a policy of mine'"):
+        leaderboard.collect(tmp_path)
+    (tmp_path / "policy_success.json").write_text(
+        json.dumps(report(1000, [summary("optimus_bet (lowdim)", [1.0])], {}))
+    )
+    with pytest.raises(ValueError, match="no training record 'optimus_bet'"):
+        leaderboard.collect(tmp_path)
+    with pytest.raises(FileNotFoundError, match=r"run benchmarks/policy_success\.py first"):
+        leaderboard.collect(tmp_path / "empty")
