@@ -27,6 +27,8 @@ import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from optimus_policy.evaluation.report import format_ci95
+
 RESULTS = Path(__file__).parent / "results"
 TARGET = 0.95
 EXPERT = "TAMP expert"
@@ -203,11 +205,7 @@ def markdown_table(entries: list[Entry]) -> list[str]:
         "|---|---|---|---:|---:|---|---|---|",
     ]
     for e in entries:
-        ci = (
-            "n/a"
-            if e.success_ci95 is None
-            else f"[{100 * e.success_ci95[0]:.1f}, {100 * e.success_ci95[1]:.1f}]"
-        )
+        ci = format_ci95(e.success_ci95)
         per_seed = " / ".join(f"{100 * r:.0f}" for r in e.success_per_seed)
         steps = "-" if e.steps is None else f"{e.steps // 1000}K"
         lines.append(

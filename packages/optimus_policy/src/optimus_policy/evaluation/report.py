@@ -49,6 +49,13 @@ def summarise(name: str, results: list[EpisodeResult]) -> Summary:
     )
 
 
+def format_ci95(interval: tuple[float, float] | None) -> str:
+    """A success interval in percent, as the tables print it."""
+    if interval is None:
+        return "n/a (one seed)"
+    return f"[{100 * interval[0]:.1f}, {100 * interval[1]:.1f}]"
+
+
 def markdown(summaries: list[Summary]) -> str:
     lines = [
         "| agent | success (mean over seeds) | 95% CI | per seed "
@@ -56,11 +63,7 @@ def markdown(summaries: list[Summary]) -> str:
         "|---|---:|---|---|---|---:|",
     ]
     for s in summaries:
-        interval = (
-            "n/a (one seed)"
-            if s.success_ci95 is None
-            else f"[{100 * s.success_ci95[0]:.1f}, {100 * s.success_ci95[1]:.1f}]"
-        )
+        interval = format_ci95(s.success_ci95)
         per_seed = ", ".join(f"{100 * r:.0f}%" for r in s.success_per_seed)
         steps = f"{s.mean_steps_successful:.0f}" if s.mean_steps_successful else "-"
         lines.append(
