@@ -53,6 +53,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from optimus_policy.train import DEFAULT_SEED
+
 HERE = Path(__file__).parent
 RESULTS, DATA, RUNS = HERE / "results", HERE / "data", HERE / "runs"
 POLICIES = ("optimus_transformer_gmm", "optimus_bc_mlp", "optimus_bc_rnn", "optimus_bet")
@@ -69,7 +71,7 @@ class Recipe:
     decay_steps: int | None = None  # None: the policy's default, 100K
     gmm_min_std: float | None = None  # None: the policy's default, 1e-4
     ema_decay: float | None = None  # None: no weight average
-    seed: int | None = None  # None: optimus train's default, 1000
+    seed: int | None = None  # None: optimus train's default (DEFAULT_SEED)
 
     @property
     def suffix(self) -> str:
@@ -79,7 +81,7 @@ class Recipe:
         parts += [] if self.decay_steps is None else [f"decay{self.decay_steps}"]
         parts += [] if self.gmm_min_std is None else [f"minstd{self.gmm_min_std:g}"]
         parts += [] if self.ema_decay is None else [f"ema{self.ema_decay:g}"]
-        parts += [] if self.seed is None else [f"seed{self.seed}"]
+        parts += [] if self.seed in (None, DEFAULT_SEED) else [f"seed{self.seed}"]
         return "".join(f"_{p}" for p in parts)
 
     def policy_flags(self) -> list[str]:

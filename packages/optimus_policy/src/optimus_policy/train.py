@@ -29,6 +29,7 @@ from optimus_policy.splits import episode_splits
 
 PAPER_BATCH_SIZE = 16
 PAPER_FINAL_LR_RATIO = 0.1  # 1e-4 decays to 1e-5
+DEFAULT_SEED = 1000  # LeRobot's own default for --seed
 
 
 def default_device() -> str:
@@ -172,7 +173,7 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--num-workers", type=int, default=min(2, os.cpu_count() or 1))
     parser.add_argument("--save-freq", type=int, default=None, help="default: only at the end")
     parser.add_argument("--log-freq", type=int, default=200)
-    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=DEFAULT_SEED)
     parser.add_argument("--out", type=Path, required=True, help="LeRobot output_dir (new)")
     start = parser.add_mutually_exclusive_group()
     start.add_argument(
