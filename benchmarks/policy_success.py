@@ -3,7 +3,7 @@
     uv run python benchmarks/policy_success.py [--steps 40000] [--baseline-steps 10000]
         [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote [KIND ...]]
         [--supervise-all-steps] [--average-last N] [--ema-decay D] [--gmm-min-std S]
-        [--train-seed N] [--run KIND=TRAIN_OUTPUT_DIR ...]
+        [--train-seed N] [--run KIND=TRAIN_OUTPUT_DIR ...] [--at-step N]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
    generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.1, and
@@ -27,7 +27,9 @@
    ``--train-seed`` trains another run of the same recipe (LeRobot's ``--seed``, which
    draws the initial weights, the data order and the dropout masks; the default is
    1000), so a success rate can be checked across training runs and not only across
-   evaluation seeds; it goes into the run names too.
+   evaluation seeds; it goes into the run names too. ``--at-step N`` scores the
+   Transformer-GMM's run as it was at step ``N`` (the checkpoint it saved there, every
+   5000 steps) instead of its last, without training: one run gives a learning curve.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
    from the same states (unless ``--no-expert``). ``--gripper-vote`` adds a second row
    per policy, evaluated with ``optimus-eval --gripper-vote``; ``--gripper-vote KIND ...``
@@ -113,6 +115,26 @@ def dataset(demos: int, preset: str, action_noise: float, rotation_noise: float 
     return root
 
 
+def run_name_parts(
+    kind: str, root: Path, preset: str, recipe: Recipe, all_steps: bool
+) -> tuple[str, str]:
+    """A run's name around its step count: runs of one recipe differ only in between."""
+    return f"{root.name}_{kind}_{preset}_", recipe.suffix + ("_allsteps" if all_steps else "")
+
+
+def saved_checkpoint(run: Path, step: int) -> Path:
+    """The ``pretrained_model`` that ``run`` saved at ``step``; LeRobot pads the step."""
+    from optimus_policy.averaging import run_checkpoints
+
+    saved = {int(c.name): c for c in run_checkpoints(run)}
+    if step not in saved:
+        raise SystemExit(
+            f"{run} saved no checkpoint at step {step}; it has {sorted(saved)}. "
+            "Give --at-step one of them, or train that far first."
+        )
+    return saved[step] / "pretrained_model"
+
+
 def train(
     kind: str,
     root: Path,
@@ -125,7 +147,7 @@ def train(
     from optimus_policy.train import checkpoint_step, last_checkpoint
     from optimus_policy.train import main as train_main
 
-    head, tail = f"{root.name}_{kind}_{preset}_", recipe.suffix + ("_allsteps" if all_steps else "")
+    head, tail = run_name_parts(kind, root, preset, recipe, all_steps)
     run = (RUNS / f"{head}{steps}{tail}").resolve()
     checkpoint = last_checkpoint(run)
     if checkpoint is not None and checkpoint_step(checkpoint) >= steps:
@@ -208,6 +230,7 @@ def evaluate_cached(
     gripper_vote: bool,
     average_last: int | None = None,
     no_ema: bool = False,
+    checkpoint: Path | None = None,
 ) -> list[dict]:
     """:func:`evaluate` a run, reusing its saved result when nothing it depends on changed.
 
@@ -217,7 +240,9 @@ def evaluate_cached(
     trains is not evaluated again. The result is reused only for the same checkpoint
     step, dataset, problems, seeds, gripper mode, averaging, EMA use and episode limit.
     With ``average_last`` the policy is the average of the run's last checkpoints; with
-    ``no_ema`` a run trained with an EMA acts with its training weights.
+    ``no_ema`` a run trained with an EMA acts with its training weights; ``checkpoint``
+    (one of the run's saved ``pretrained_model`` directories) is acted with instead of
+    its last, and its result saved apart from the last's.
     """
     import gymnasium as gym
 
@@ -225,7 +250,7 @@ def evaluate_cached(
     from optimus_policy.evaluation.problems import dataset_env_kwargs
 
     key = {
-        "checkpoint_step": training_record(run)["steps"],
+        "checkpoint_step": training_record(run, checkpoint)["steps"],
         "dataset": str(root),
         "episodes": episodes,
         "seeds": seeds,
@@ -236,6 +261,7 @@ def evaluate_cached(
     }
     name = ("vote" if gripper_vote else "sampled") + (f"_avg{average_last}" if average_last else "")
     name += "_noema" if no_ema else ""
+    name += f"_step{key['checkpoint_step']}" if checkpoint else ""
     path = run / "leaderboard_eval" / f"{name}.json"
     if path.exists():
         saved = json.loads(path.read_text())
@@ -243,7 +269,7 @@ def evaluate_cached(
         if {"average_last": None, "no_ema": False} | saved["key"] == key:
             print(f"Reusing {path} (same checkpoint, problems and horizon).", flush=True)
             return saved["summaries"]
-    policy = averaged_model(run, average_last) if average_last else run
+    policy = averaged_model(run, average_last) if average_last else (checkpoint or run)
     summaries = evaluate(policy, root, episodes, seeds, False, device, gripper_vote, no_ema)
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps({"key": key, "summaries": summaries}, indent=2))
@@ -287,18 +313,18 @@ def longest_shorter_run(head: str, tail: str, steps: int) -> Path | None:
     return max(found)[1] if found else None
 
 
-def training_record(run: Path) -> dict:
-    """What the run's last checkpoint says about its training: steps, batch, schedule."""
+def training_record(run: Path, checkpoint: Path | None = None) -> dict:
+    """What the run's last checkpoint (or ``checkpoint``) says: steps, batch, schedule."""
     from optimus_policy.train import checkpoint_step, last_checkpoint
 
-    checkpoint = last_checkpoint(run)
-    if checkpoint is None:
+    chosen = checkpoint or last_checkpoint(run)
+    if chosen is None:
         raise FileNotFoundError(f"{run} has no checkpoints/last to evaluate.")
-    config = json.loads((checkpoint / "train_config.json").read_text())
+    config = json.loads((chosen / "train_config.json").read_text())
     origin = run / "continued_from.json"  # optimus train --continue-from
     return {
         "run": str(run),
-        "steps": checkpoint_step(checkpoint),
+        "steps": checkpoint_step(chosen),
         "batch_size": config["batch_size"],
         "lr": config["optimizer"]["lr"],
         "scheduler": config["scheduler"],
@@ -306,6 +332,7 @@ def training_record(run: Path) -> dict:
         "ema_decay": config["policy"].get("ema_decay"),
         "seed": config["seed"],
         "continued_from": json.loads(origin.read_text()) if origin.exists() else None,
+        "checkpoint": str(checkpoint) if checkpoint else None,  # None: the last
     }
 
 
@@ -396,6 +423,13 @@ def main() -> int:
         help="LeRobot's training seed (default 1000): another run of the same recipe",
     )
     parser.add_argument(
+        "--at-step",
+        type=int,
+        default=None,
+        metavar="N",
+        help="score the Transformer-GMM's checkpoint saved at step N of its run, untrained",
+    )
+    parser.add_argument(
         "--no-expert", action="store_true", help="no TAMP expert row (another table has it)"
     )
     parser.add_argument("--device", default=None)
@@ -403,6 +437,10 @@ def main() -> int:
     args = parser.parse_args()
     if args.average_last is not None and args.average_last < 2:
         raise SystemExit("--average-last needs at least 2 checkpoints.")
+    if args.at_step is not None and args.average_last:
+        raise SystemExit("--at-step scores one checkpoint; drop --average-last.")
+    if args.at_step is not None and not 0 < args.at_step <= args.steps:
+        raise SystemExit(f"--at-step must be in (0, --steps={args.steps}], got {args.at_step}.")
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     root = dataset(args.demos, args.preset, args.action_noise, args.action_noise_rotation)
     summaries = []
@@ -428,10 +466,21 @@ def main() -> int:
         entries.insert(args.policies.index(POLICIES[0]) + 1, (POLICIES[0], True))
     for kind, all_steps in entries:
         steps = args.steps if kind == POLICIES[0] else args.baseline_steps
-        run = (None if all_steps else given.get(kind)) or train(
-            kind, root, args.preset, steps, recipe, args.device, all_steps
-        )
-        record = training_record(run)
+        checkpoint = None
+        if kind == POLICIES[0] and args.at_step is not None:
+            from optimus_policy.train import last_checkpoint
+
+            head, tail = run_name_parts(kind, root, args.preset, recipe, all_steps)
+            run = (None if all_steps else given.get(kind)) or RUNS / f"{head}{steps}{tail}"
+            run = run.resolve()
+            checkpoint = saved_checkpoint(run, args.at_step)
+            if checkpoint.resolve() == (last_checkpoint(run) or run).resolve():
+                checkpoint = None  # the last one: share its saved results
+        else:
+            run = (None if all_steps else given.get(kind)) or train(
+                kind, root, args.preset, steps, recipe, args.device, all_steps
+            )
+        record = training_record(run, checkpoint)
         training[kind + (" (all steps)" if all_steps else "")] = record
         averages: tuple[int | None, ...] = (None,)
         if args.average_last:
@@ -447,7 +496,15 @@ def main() -> int:
             for vote in (False, True) if kind in voting else (False,):
                 for no_ema in weights:
                     summaries += evaluate_cached(
-                        run, root, args.episodes, args.seeds, args.device, vote, average, no_ema
+                        run,
+                        root,
+                        args.episodes,
+                        args.seeds,
+                        args.device,
+                        vote,
+                        average,
+                        no_ema,
+                        checkpoint,
                     )
         print(json.dumps(summaries, indent=1), flush=True)  # so far, in case a later one fails
     if not args.no_expert:
@@ -486,6 +543,7 @@ def main() -> int:
             + ("" if t["gmm_min_std"] in (None, 1e-4) else f", GMM scale floor {t['gmm_min_std']}")
             + ("" if t["ema_decay"] is None else f", weight EMA {t['ema_decay']:g}")
             + f", training seed {t['seed']}"
+            + ("" if not t.get("checkpoint") else f" (a checkpoint of {Path(t['run']).name})")
             for k, t in training.items()
         )
         + "\n\n"
