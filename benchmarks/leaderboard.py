@@ -10,6 +10,9 @@ and writes ``benchmarks/results/leaderboard.{json,md,png}``:
 - a headline table with the best row of each method and training recipe;
 - the full table, one row per method, recipe, way of acting (training weights or their
   EMA, with the gripper vote, a checkpoint average) and training length;
+- the recipes trained more than once (LeRobot's ``--seed``, ``policy_success.py
+  --train-seed``): each run's success and their mean, at each training length, since a
+  95% interval over evaluation seeds says nothing of the spread between training runs;
 - success against training steps for each of them, with the 95% intervals over
   evaluation seeds, the issue's 95% target and the TAMP expert.
 
@@ -75,14 +78,33 @@ class Entry:
     success_ci95: tuple[float, float] | None
     success_per_seed: list[float]
     source: str  # the report's markdown, relative to the results directory
+    training_seed: int | None  # None for the expert
+    shared_recipe: str  # the recipe without its training seed: what training runs share
 
     @property
     def series(self) -> tuple[str, str, str]:
         return (self.method, self.recipe, self.acting)
 
 
-def recipe_label(kind: str, training: dict, qualifiers: list[str]) -> str:
-    """The ways ``training`` differs from the paper's recipe, or ``"paper"``."""
+@dataclass(frozen=True)
+class TrainingRuns:
+    """One recipe, way of acting and training length, trained with several seeds."""
+
+    method: str
+    recipe: str  # without the training seed
+    acting: str
+    steps: int
+    seeds: list[int]
+    success: list[float]  # each run's mean over evaluation seeds, in the order of ``seeds``
+
+    @property
+    def mean(self) -> float:
+        return sum(self.success) / len(self.success)
+
+
+def recipe_label(kind: str, training: dict, qualifiers: list[str], seed: bool = True) -> str:
+    """The ways ``training`` differs from the paper's recipe (its seed too, unless not
+    ``seed``), or ``"paper"``."""
     differences = []
     if training["lr"] != PAPER["lr"]:
         differences.append(f"lr {training['lr']:g}")
@@ -95,9 +117,9 @@ def recipe_label(kind: str, training: dict, qualifiers: list[str]) -> str:
         differences.append(f"batch {training['batch_size']}")
     if "all steps" in qualifiers:
         differences.append("loss on all steps")
-    seed = training.get("seed", DEFAULT_SEED)  # reports before the seed was recorded
-    if seed != DEFAULT_SEED:
-        differences.append(f"training seed {seed}")
+    training_seed = training.get("seed", DEFAULT_SEED)  # reports before it was recorded
+    if seed and training_seed != DEFAULT_SEED:
+        differences.append(f"training seed {training_seed}")
     label = ", ".join(differences) or "paper"
     # The average never feeds back into training, but a run that keeps one is another
     # training run than one that does not, so its rows form a series of their own.
@@ -127,7 +149,9 @@ def entries_of(report: dict, source: str) -> list[Entry]:
             "source": source,
         }
         if summary["name"] == EXPERT:
-            entries.append(Entry(EXPERT, "-", "-", None, **common))
+            entries.append(
+                Entry(EXPERT, "-", "-", None, **common, training_seed=None, shared_recipe="-")
+            )
             continue
         match = NAME.fullmatch(summary["name"])
         if match is None:
@@ -148,6 +172,8 @@ def entries_of(report: dict, source: str) -> list[Entry]:
                 acting_label(qualifiers),
                 training["steps"],
                 **common,
+                training_seed=training.get("seed", DEFAULT_SEED),
+                shared_recipe=recipe_label(kind, training, qualifiers, seed=False),
             )
         )
     return entries
@@ -198,6 +224,41 @@ def headline(entries: list[Entry]) -> list[Entry]:
         ):
             best[key] = entry
     return sorted(best.values(), key=_order)
+
+
+def across_training_seeds(entries: list[Entry]) -> list[TrainingRuns]:
+    """The rows of a recipe, acting and length that more than one training seed reached."""
+    groups: dict[tuple[str, str, str, int], list[Entry]] = {}
+    for entry in entries:
+        if entry.method != EXPERT:
+            key = (entry.method, entry.shared_recipe, entry.acting, entry.steps)
+            groups.setdefault(key, []).append(entry)
+    runs = []
+    for (method, recipe, acting, steps), rows in groups.items():
+        if len({row.training_seed for row in rows}) > 1:
+            rows = sorted(rows, key=lambda row: row.training_seed != DEFAULT_SEED)
+            seeds = [row.training_seed for row in rows]
+            runs.append(
+                TrainingRuns(method, recipe, acting, steps, seeds, [r.success_mean for r in rows])
+            )
+    return runs
+
+
+def training_runs_table(runs: list[TrainingRuns]) -> list[str]:
+    lines = [
+        "| method | recipe | acting with | steps | mean over runs | each run (seed: success) |",
+        "|---|---|---|---:|---:|---|",
+    ]
+    for r in runs:
+        each = ", ".join(
+            f"{seed}: {100 * success:.1f}%"
+            for seed, success in zip(r.seeds, r.success, strict=True)
+        )
+        lines.append(
+            f"| {r.method} | {r.recipe} | {r.acting} | {r.steps // 1000}K "
+            f"| {100 * r.mean:.1f}% | {each} |"
+        )
+    return lines
 
 
 def markdown_table(entries: list[Entry]) -> list[str]:
@@ -288,10 +349,20 @@ def main() -> int:
         plot(condition, entries, png)
         lines += [f"## {condition.title()}", "", "Best row of each method and recipe:", ""]
         lines += markdown_table(headline(entries))
+        runs = across_training_seeds(entries)
+        if runs:
+            lines += ["", "Recipes trained with more than one seed, run by run:", ""]
+            lines += training_runs_table(runs)
         lines += ["", "Every row:", ""]
         lines += markdown_table(entries)
         lines += ["", f"![success against training steps]({png.name})", ""]
-        report.append({"condition": asdict(condition), "entries": [asdict(e) for e in entries]})
+        report.append(
+            {
+                "condition": asdict(condition),
+                "entries": [asdict(e) for e in entries],
+                "across_training_seeds": [asdict(r) | {"mean": r.mean} for r in runs],
+            }
+        )
     (args.results / "leaderboard.json").write_text(json.dumps(report, indent=2))
     markdown = "\n".join(lines)
     (args.results / "leaderboard.md").write_text(markdown)

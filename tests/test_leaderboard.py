@@ -105,3 +105,28 @@ def test_an_unreadable_agent_name_or_a_missing_training_record_fails_loudly(tmp_
         leaderboard.collect(tmp_path)
     with pytest.raises(FileNotFoundError, match=r"run benchmarks/policy_success\.py first"):
         leaderboard.collect(tmp_path / "empty")
+
+
+def test_runs_of_one_recipe_with_other_training_seeds_are_set_side_by_side(tmp_path):
+    name = "optimus_transformer_gmm (lowdim)"
+    trainings = {
+        "default": (PAPER_TRAINING, [0.8, 0.8, 0.8]),
+        "seed1": (PAPER_TRAINING | {"seed": 1}, [1.0, 0.9, 1.0]),
+        "floor": (PAPER_TRAINING | {"gmm_min_std": 0.01}, [0.5, 0.5, 0.5]),  # one seed only
+    }
+    for directory, (training, per_seed) in trainings.items():
+        (tmp_path / directory).mkdir()
+        body = report(1000, [summary(name, per_seed)], {"optimus_transformer_gmm": training})
+        (tmp_path / directory / "policy_success.json").write_text(json.dumps(body))
+
+    entries = next(iter(leaderboard.collect(tmp_path).values()))
+    assert {e.recipe for e in entries} == {"paper", "training seed 1", "GMM floor 0.01"}
+    (runs,) = leaderboard.across_training_seeds(entries)
+    assert (runs.recipe, runs.acting, runs.steps, runs.seeds) == (
+        "paper",
+        "training weights",
+        40000,
+        [1000, 1],
+    )
+    assert runs.mean == pytest.approx((0.8 + 29 / 30) / 2)
+    assert leaderboard.training_runs_table([runs])[-1].endswith("| 88.3% | 1000: 80.0%, 1: 96.7% |")
