@@ -7,9 +7,12 @@ observation (two 84x84 cameras and proprioception, or state only for ``lowdim``)
 ``cache_rollout_tokens`` on (encode only the new frame) and off (re-encode the window,
 robomimic's way), and on the CPU the cached camera presets once more with the eager
 ResNet trunk instead of the packed one (``pack_cpu_encoders``), its peer. Latency is the
-median over steady-state actions of ``select_action``, eager fp32, two CPU threads (or
-CUDA); a preset's variants are timed in alternating rounds (``--rounds``), so that a
-shared machine's drifting speed hits them alike. ``--compile`` adds the opt-in compiled path
+median over steady-state actions of ``select_action``, eager fp32, on CUDA or on the CPU
+threads that ``optimus-eval``'s rollouts use (``evaluation.threads``: ``--threads`` for
+the camera presets, one for ``lowdim``, whose batch-one products are too small to split),
+plus a ``lowdim cached`` row at ``--threads`` as the peer of that choice; a preset's
+variants are timed in alternating rounds (``--rounds``), so that a shared machine's
+drifting speed hits them alike. ``--compile`` adds the opt-in compiled path
 (``torch.compile`` with freezing) for ``30M``. In the same run, the TAMP expert's compute
 per action (its up-front plan plus control, divided by its actions) on Optimus/Stack-v0,
 as in the paper's timing table. Before and after the timings it records the host's speed
@@ -24,6 +27,7 @@ import argparse
 import json
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -31,9 +35,20 @@ import torch
 from host_speed import host_fields, host_lines, measure_host_speed
 from lerobot.configs.types import FeatureType, PolicyFeature
 
+from optimus_policy.evaluation.threads import rollout_threads_for
+
 RESULTS = Path(__file__).parent / "results"
 TARGETS_MS = {"30M cached": 15.0, "lowdim cached": 3.0, "30M compiled": 8.0}
 PAPER_GPU_MS = 21.0
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One timed way of acting: token caching, the packed trunk, and the CPU threads."""
+
+    cached: bool
+    packed: bool
+    threads: int
 
 
 def _features(cameras: bool) -> dict[str, PolicyFeature]:
@@ -87,8 +102,10 @@ def time_actions(policy, device: str, actions: int, warmup: int) -> list[float]:
     return times
 
 
-def measure_interleaved(policies: dict, device: str, actions: int, rounds: int) -> dict:
-    """Per-action latency of each policy, measured in alternating rounds.
+def measure_interleaved(
+    policies: dict, threads: dict[str, int], device: str, actions: int, rounds: int
+) -> dict:
+    """Per-action latency of each policy on its ``threads``, measured in alternating rounds.
 
     On a shared machine the speed drifts by tens of percent over minutes; alternating
     the variants of one preset exposes them to the same drift, so their ratios hold.
@@ -96,6 +113,7 @@ def measure_interleaved(policies: dict, device: str, actions: int, rounds: int) 
     times: dict[str, list[float]] = {name: [] for name in policies}
     for _ in range(rounds):
         for name, policy in policies.items():
+            torch.set_num_threads(threads[name])
             times[name] += time_actions(policy, device, max(1, actions // rounds), warmup=8)
     results = {}
     for name, samples in times.items():
@@ -135,31 +153,47 @@ def main() -> int:
     host_before = measure_host_speed() if args.device == "cpu" else None
     rows = []
     for preset in ("30M", "100M", "lowdim"):
-        # The eager-trunk row is the peer of the packed one (common/packed_trunk).
-        variants = {f"{preset} cached": (True, True)}
-        if preset != "lowdim" and args.device == "cpu":
-            variants[f"{preset} cached, eager trunk"] = (True, False)
-        variants[f"{preset} naive"] = (False, True)
-        policies = {name: _policy(preset, args.device, *flags) for name, flags in variants.items()}
+        cameras = preset != "lowdim"
+        threads = rollout_threads_for(args.device, cameras)  # as optimus-eval's rollouts
+        # The eager-trunk row is the peer of the packed one (common/packed_trunk), and the
+        # lowdim row on --threads the peer of its rollout's single thread.
+        variants = {f"{preset} cached": Variant(True, True, threads)}
+        if cameras and args.device == "cpu":
+            variants[f"{preset} cached, eager trunk"] = Variant(True, False, threads)
+        if threads != args.threads:
+            variants[f"{preset} cached, {args.threads} threads"] = Variant(True, True, args.threads)
+        variants[f"{preset} naive"] = Variant(False, True, threads)
         compile_s = None
         if args.compile and preset == "30M":
+            # Inductor freezes the eager trunk itself; the packed plan is never traced.
+            variants["30M compiled"] = Variant(True, False, threads)
+        policies = {
+            name: _policy(preset, args.device, variant.cached, variant.packed)
+            for name, variant in variants.items()
+        }
+        if "30M compiled" in policies:
             from optimus_policy.common.compile import compile_rollouts
 
-            # Inductor freezes the eager trunk itself; the packed plan is never traced.
-            compiled = policies["30M compiled"] = _policy("30M", args.device, True, False)
-            variants["30M compiled"] = (True, False)
             started = time.perf_counter()
-            compile_rollouts(compiled)
-            time_actions(compiled, args.device, 3, 3)  # triggers compilation
+            compile_rollouts(policies["30M compiled"])
+            time_actions(policies["30M compiled"], args.device, 3, 3)  # triggers compilation
             compile_s = time.perf_counter() - started
-        results = measure_interleaved(policies, args.device, args.actions, args.rounds)
-        for name, (cached, packed) in variants.items():
+        results = measure_interleaved(
+            policies,
+            {name: variant.threads for name, variant in variants.items()},
+            args.device,
+            args.actions,
+            args.rounds,
+        )
+        torch.set_num_threads(args.threads)
+        for name, variant in variants.items():
             row = {
                 "name": name,
                 "preset": preset,
-                "cached": cached,
-                "packed_trunk": packed and preset != "lowdim" and args.device == "cpu",
+                "cached": variant.cached,
+                "packed_trunk": variant.packed and cameras and args.device == "cpu",
                 "compiled": name.endswith("compiled"),
+                "threads": variant.threads,
             } | results[name]
             if row["compiled"]:
                 row["compile_s"] = compile_s
@@ -177,12 +211,19 @@ def main() -> int:
         for p in ("30M", "100M")
         if f"{p} cached, eager trunk" in by_name
     }
+    more_threads = f"lowdim cached, {args.threads} threads"
+    thread_gain = (
+        by_name[more_threads]["median_ms"] / by_name["lowdim cached"]["median_ms"]
+        if more_threads in by_name
+        else None
+    )
     report = {
         "device": args.device,
         "threads": args.threads,
         "rows": rows,
         "naive_over_cached": ratios,
         "eager_trunk_over_packed": packing_gains,
+        "lowdim_threads_over_rollout_threads": thread_gain,
         "tamp_expert_per_action_ms": expert["median_ms"],
         "paper_gpu_ms": PAPER_GPU_MS,
         **host_fields(host_before, host_after),
@@ -191,19 +232,20 @@ def main() -> int:
     suffix = "" if args.device == "cpu" else f"_{args.device}"
     (args.out / f"policy_latency{suffix}.json").write_text(json.dumps(report, indent=2))
     lines = [
-        f"# Policy latency per action ({args.device}, {args.threads} threads, eager fp32)",
+        f"# Policy latency per action ({args.device}, eager fp32)",
         "",
-        "| policy | median ms | p90 ms | target |",
-        "|---|---:|---:|---|",
+        "| policy | threads | median ms | p90 ms | target |",
+        "|---|---:|---:|---:|---|",
     ]
     for row in rows:
         target = TARGETS_MS.get(row["name"])
         lines.append(
-            f"| {row['name']} | {row['median_ms']:.2f} | {row['p90_ms']:.2f} | "
+            f"| {row['name']} | {row['threads'] if args.device == 'cpu' else '-'} | "
+            f"{row['median_ms']:.2f} | {row['p90_ms']:.2f} | "
             + (f"<= {target:.0f} ms" if target and args.device == "cpu" else "")
             + " |"
         )
-    lines.append(f"| TAMP expert (plan + control per action) | {expert['median_ms']:.2f} | | |")
+    lines.append(f"| TAMP expert (plan + control per action) | - | {expert['median_ms']:.2f} | | |")
     lines += [
         "",
         "Naive / cached: "
@@ -215,6 +257,11 @@ def main() -> int:
             "Eager trunk / packed trunk (BatchNorm folded, oneDNN pre-packed weights): "
             + ", ".join(f"{p} {r:.2f}x" for p, r in packing_gains.items())
             + "."
+        )
+    if thread_gain is not None:
+        lines.append(
+            f"lowdim on {args.threads} threads / on its rollouts' "
+            f"{by_name['lowdim cached']['threads']}: {thread_gain:.2f}x."
         )
     lines += host_lines(host_before, host_after)
     markdown = "\n".join(lines) + "\n"
