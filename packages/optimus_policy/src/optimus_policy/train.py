@@ -5,6 +5,9 @@
 
 It runs ``lerobot-train`` (no training loop of ours) and prints the exact command, so the
 run can be reproduced or extended with any LeRobot flag (``--`` passes the rest through).
+The command is ``python -m optimus_policy.lerobot_train``: LeRobot's own ``lerobot-train``
+after a backported LeRobot fix that reads windowed frames about 9x faster per sample
+(:mod:`optimus_policy.lerobot_backports`).
 ``--resume`` continues a killed run in place; ``--continue-from SHORTER_RUN --steps N``
 trains a finished run on to ``N`` steps in a new ``--out``, leaving the shorter one as it was.
 What this wrapper adds: plugin discovery of the Optimus policies, training on the dataset's
@@ -47,7 +50,7 @@ def lerobot_train_command(args: argparse.Namespace, extra: list[str]) -> list[st
     command = [
         sys.executable,
         "-m",
-        "lerobot.scripts.lerobot_train",
+        "optimus_policy.lerobot_train",
         "--policy.discover_packages_path=optimus_policy",
         f"--policy.type={args.policy}",
         f"--policy.preset={args.preset}",
@@ -132,7 +135,7 @@ def resume_command(out: Path, extra: list[str]) -> list[str]:
     return [
         sys.executable,
         "-m",
-        "lerobot.scripts.lerobot_train",
+        "optimus_policy.lerobot_train",
         "--policy.discover_packages_path=optimus_policy",
         f"--config_path={checkpoint / 'train_config.json'}",
         "--resume=true",
