@@ -9,7 +9,10 @@ with two 84x84 cameras for ``30M``/``100M`` and state-only for ``lowdim`` (gener
 under ``benchmarks/data/`` if missing). ``--device cuda`` uses bf16 autocast. Reports the
 time split into data loading and the update, and the loader's own cost per sample
 (``data[i]`` timed in the main process: what a worker spends, even when the workers keep
-ahead of the update and the data wait is near zero). On a CPU it records the host's
+ahead of the update and the data wait is near zero), both with stock LeRobot 0.6 and with
+the column-view backport that ``optimus-train`` applies (``optimus_policy.lerobot_backports``;
+the training steps use the backport). ``--threads 1 2`` gives a row per intra-op thread
+count, so the thread setting for a preset is chosen in one run. On a CPU it records the host's
 speed before and after (``host_speed.py``), as ``policy_latency.py`` does. Writes
 ``benchmarks/results/train_throughput[_cuda].{json,md}``.
 """
@@ -62,10 +65,10 @@ def _sample_ms(data, count: int) -> float:
     return (time.perf_counter() - start) / count * 1e3
 
 
-def measure(preset: str, device: str, batch_size: int, workers: int) -> dict:
+def windowed_dataset(preset: str, device: str):
+    """The preset's config and the real dataset, windowed as its training reads it."""
     from lerobot.datasets.factory import resolve_delta_timestamps
     from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
-    from lerobot.policies.factory import make_policy, make_pre_post_processors
 
     import optimus_policy  # noqa: F401
     from optimus_policy.transformer_gmm.configuration_transformer_gmm import (
@@ -75,11 +78,20 @@ def measure(preset: str, device: str, batch_size: int, workers: int) -> dict:
     root = dataset(cameras=preset != "lowdim")
     meta = LeRobotDatasetMetadata("optimus/Stack-v0", root=root)
     config = OptimusTransformerGMMConfig(preset=preset, device=device)
+    delta_timestamps = resolve_delta_timestamps(config, meta)
+    data = LeRobotDataset("optimus/Stack-v0", root=root, delta_timestamps=delta_timestamps)
+    return config, meta, data
+
+
+def measure(
+    preset: str, device: str, batch_size: int, workers: int, threads: int, stock_ms: float
+) -> dict:
+    from lerobot.policies.factory import make_policy, make_pre_post_processors
+
+    torch.set_num_threads(threads)
+    config, meta, data = windowed_dataset(preset, device)
     policy = make_policy(config, ds_meta=meta)
     preprocessor, _ = make_pre_post_processors(config, dataset_stats=meta.stats)
-    data = LeRobotDataset(
-        "optimus/Stack-v0", root=root, delta_timestamps=resolve_delta_timestamps(config, meta)
-    )
     sample_ms = _sample_ms(data, SAMPLES[preset])
     loader = torch.utils.data.DataLoader(
         data,
@@ -125,6 +137,8 @@ def measure(preset: str, device: str, batch_size: int, workers: int) -> dict:
         "preset": preset,
         "parameters_m": sum(p.numel() for p in policy.parameters()) / 1e6,
         "batch_size": batch_size,
+        "threads": threads,
+        "stock_sample_ms": stock_ms,
         "sample_ms": sample_ms,
         "data_s_per_step": float(np.mean(data_times)),
         "update_s_per_step": float(np.mean(update_times)),
@@ -138,14 +152,25 @@ def main() -> int:
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--batch-size", type=int, default=16)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--threads", type=int, nargs="+", default=[2])
     parser.add_argument("--presets", nargs="+", default=["lowdim", "30M", "100M"])
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    torch.set_num_threads(args.threads)
+    from optimus_policy.lerobot_backports import use_column_view_delta_queries
+
     host_before = measure_host_speed() if args.device == "cpu" else None
-    rows = [measure(p, args.device, args.batch_size, args.workers) for p in args.presets]
+    torch.set_num_threads(max(args.threads))
+    # Stock LeRobot's loader cost first: the backport, once applied, stays for the process.
+    stock_ms = {
+        p: _sample_ms(windowed_dataset(p, args.device)[2], SAMPLES[p]) for p in args.presets
+    }
+    use_column_view_delta_queries()
+    rows = [
+        measure(p, args.device, args.batch_size, args.workers, threads, stock_ms[p])
+        for p in args.presets
+        for threads in args.threads
+    ]
     host_after = measure_host_speed() if args.device == "cpu" else None
     suffix = "" if args.device == "cpu" else f"_{args.device}"
     args.out.mkdir(parents=True, exist_ok=True)
@@ -163,14 +188,14 @@ def main() -> int:
         f"# Training throughput ({args.device}, batch {args.batch_size}, "
         f"{args.workers} loader workers)",
         "",
-        "| preset | params | samples/s | loader ms/sample | data s/step | update s/step "
-        "| h per 100K steps |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "| preset | params | threads | samples/s | loader ms/sample, stock LeRobot "
+        "| loader ms/sample, column views | data s/step | update s/step | h per 100K steps |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
-            f"| {r['preset']} | {r['parameters_m']:.1f}M | {r['samples_per_s']:.1f} | "
-            f"{r['sample_ms']:.2f} | "
+            f"| {r['preset']} | {r['parameters_m']:.1f}M | {r['threads']} | "
+            f"{r['samples_per_s']:.1f} | {r['stock_sample_ms']:.2f} | {r['sample_ms']:.2f} | "
             f"{r['data_s_per_step']:.3f} | {r['update_s_per_step']:.3f} | "
             f"{r['hours_per_100k_steps']:.1f} |"
         )

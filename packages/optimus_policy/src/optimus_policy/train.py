@@ -223,9 +223,9 @@ def run(args: argparse.Namespace, extra: list[str]) -> int:
     print("Running:", " ".join(printable), flush=True)
     env = os.environ | {"HF_HUB_OFFLINE": os.environ.get("HF_HUB_OFFLINE", "1")}
     if _trains_lowdim_on_cpu(args):
-        # The lowdim model's matmuls are too small to split: on two cores, one intra-op
-        # thread and one loader worker trained at 14 steps/s, torch's default two threads
-        # and two workers at 9 (the threads fight the workers for the cores).
+        # The lowdim model's matmuls are too small to split (train_throughput.py: 0.111 s
+        # per update on one thread, 0.116 on two), so the second core stays free for the
+        # loader workers and for a second run beside this one.
         env.setdefault("OMP_NUM_THREADS", "1")
     return subprocess.run(command, env=env, check=False).returncode
 
