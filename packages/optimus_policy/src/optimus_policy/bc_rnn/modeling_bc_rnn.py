@@ -7,6 +7,7 @@ from lerobot.utils.constants import ACTION
 from torch import nn
 
 from optimus_policy.bc_rnn.configuration_bc_rnn import OptimusBCRNNConfig
+from optimus_policy.bc_rnn.lstm_step import lstm_step
 from optimus_policy.common.gmm import GMMHead, gmm_log_prob, gmm_sample
 from optimus_policy.common.observation import ObservationFeatures
 from optimus_policy.common.policy import OptimusPolicy
@@ -50,10 +51,16 @@ class OptimusBCRNNPolicy(OptimusPolicy):
         if period is not None and self._steps % period == 0:
             self._hidden = None
         frame = {key: value[:, None] for key, value in self.inputs(batch).items()}
-        output, self._hidden = self.rnn(self.features(frame), self._hidden)
+        features = self.features(frame)
+        if features.device.type == "cpu":  # oneDNN's LSTM is slow at one step (lstm_step)
+            self._hidden = lstm_step(self.rnn, features[:, -1], self._hidden)
+            output = self._hidden[0][-1]
+        else:
+            outputs, self._hidden = self.rnn(features, self._hidden)
+            output = outputs[:, -1]
         self._steps += 1
         return gmm_sample(
-            self.head(output[:, -1]),
+            self.head(output),
             low_noise=self.config.low_noise_eval,
             vote_dim=self.config.gripper_vote_dim,
             most_likely=self.config.most_likely_mode,
