@@ -33,7 +33,7 @@ def test_lstms_it_cannot_step_are_refused(kwargs, named):
 
 
 def test_bc_rnn_rollout_carries_the_trained_sequence_state_and_resets_it():
-    policy, _ = lowdim_rollout_policy("optimus_bc_rnn", most_likely_mode=True)
+    policy, _ = lowdim_rollout_policy("optimus_bc_rnn")
     period = policy.config.rollout_hidden_reset
     sequence = training_batch(policy, batch_size=1, seed=1)
     frames = [

@@ -7,9 +7,9 @@ the matrix products themselves. On the 2-core AMD EPYC host, one step of BC-RNN'
 (2 layers, hidden 1000, one thread) took 30-45 ms through ``nn.LSTM``, 7.0 ms with oneDNN
 switched off and 5.8 ms through this function (one-off probes in a slow hour); the
 profile put 99% of the ``nn.LSTM`` step in ``mkldnn_rnn_layer`` (oneDNN's issue #837
-reports its LSTM slow at batch size one too).
-``benchmarks/baseline_latency.py`` times the two steps side by side. With oneDNN off,
-a training step at batch 16 x 10 steps got 1.3x slower, so training keeps ``nn.LSTM``.
+reports its LSTM slow at batch size one too). ``benchmarks/baseline_latency.py`` times
+the two steps side by side. With oneDNN off, a training step at batch 16 x 10 steps got
+1.3x slower, so training keeps ``nn.LSTM``.
 
 Switching oneDNN off around the call (``torch.backends.mkldnn.flags``) would flip a
 process-wide flag under any other thread, so the step is written out instead: PyTorch's
@@ -62,9 +62,8 @@ def lstm_step(lstm: nn.LSTM, inputs: torch.Tensor, state: LSTMState | None) -> L
             hidden[layer], getattr(lstm, f"weight_hh_l{layer}"), getattr(lstm, f"bias_hh_l{layer}")
         )
         input_gate, forget_gate, cell_gate, output_gate = gates.chunk(4, dim=-1)
-        layer_cell = torch.sigmoid(forget_gate) * cell[layer] + torch.sigmoid(
-            input_gate
-        ) * torch.tanh(cell_gate)
+        kept = torch.sigmoid(forget_gate) * cell[layer]
+        layer_cell = kept + torch.sigmoid(input_gate) * torch.tanh(cell_gate)
         layer_input = torch.sigmoid(output_gate) * torch.tanh(layer_cell)
         new_hidden.append(layer_input)
         new_cell.append(layer_cell)
