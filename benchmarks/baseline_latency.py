@@ -15,13 +15,13 @@ that choice buys. Records the host's speed before and after (``host_speed.py``).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
+from device_results import write_device_results
 from host_speed import host_fields, host_lines, measure_host_speed
 from lerobot.configs.types import FeatureType, PolicyFeature
 from policy_latency import time_actions
@@ -117,9 +117,6 @@ def main() -> int:
         "lstm_module_over_lstm_step": module_over_step,
         **host_fields(host_before, host_after),
     }
-    args.out.mkdir(parents=True, exist_ok=True)
-    suffix = "" if args.device == "cpu" else f"_{args.device}"
-    (args.out / f"baseline_latency{suffix}.json").write_text(json.dumps(report, indent=2))
     lines = [
         f"# lowdim policies: latency per action ({args.device}, eager fp32, {threads} thread(s))",
         "",
@@ -132,7 +129,7 @@ def main() -> int:
         *host_lines(host_before, host_after),
     ]
     markdown = "\n".join(lines) + "\n"
-    (args.out / f"baseline_latency{suffix}.md").write_text(markdown)
+    write_device_results(args.out, "baseline_latency", args.device, report, markdown)
     print(markdown)
     return 0
 

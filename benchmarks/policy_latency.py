@@ -24,7 +24,6 @@ other machines, or in another hour, can be compared. Writes
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from dataclasses import dataclass
@@ -32,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from device_results import write_device_results
 from host_speed import host_fields, host_lines, measure_host_speed
 from lerobot.configs.types import FeatureType, PolicyFeature
 
@@ -228,9 +228,6 @@ def main() -> int:
         "paper_gpu_ms": PAPER_GPU_MS,
         **host_fields(host_before, host_after),
     }
-    args.out.mkdir(parents=True, exist_ok=True)
-    suffix = "" if args.device == "cpu" else f"_{args.device}"
-    (args.out / f"policy_latency{suffix}.json").write_text(json.dumps(report, indent=2))
     lines = [
         f"# Policy latency per action ({args.device}, eager fp32)",
         "",
@@ -265,7 +262,7 @@ def main() -> int:
         )
     lines += host_lines(host_before, host_after)
     markdown = "\n".join(lines) + "\n"
-    (args.out / f"policy_latency{suffix}.md").write_text(markdown)
+    write_device_results(args.out, "policy_latency", args.device, report, markdown)
     print(markdown)
     return 0
 

@@ -20,13 +20,13 @@ speed before and after (``host_speed.py``), as ``policy_latency.py`` does. Write
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
+from device_results import write_device_results
 from host_speed import host_fields, host_lines, measure_host_speed
 
 RESULTS = Path(__file__).parent / "results"
@@ -172,18 +172,7 @@ def main() -> int:
         for threads in args.threads
     ]
     host_after = measure_host_speed() if args.device == "cpu" else None
-    suffix = "" if args.device == "cpu" else f"_{args.device}"
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / f"train_throughput{suffix}.json").write_text(
-        json.dumps(
-            {
-                "device": args.device,
-                "rows": rows,
-                **host_fields(host_before, host_after),
-            },
-            indent=2,
-        )
-    )
+    report = {"device": args.device, "rows": rows, **host_fields(host_before, host_after)}
     lines = [
         f"# Training throughput ({args.device}, batch {args.batch_size}, "
         f"{args.workers} loader workers)",
@@ -201,7 +190,7 @@ def main() -> int:
         )
     lines += host_lines(host_before, host_after)
     markdown = "\n".join(lines) + "\n"
-    (args.out / f"train_throughput{suffix}.md").write_text(markdown)
+    write_device_results(args.out, "train_throughput", args.device, report, markdown)
     print(markdown)
     return 0
 
