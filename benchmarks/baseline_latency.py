@@ -19,12 +19,11 @@ import os
 import time
 from pathlib import Path
 
-import numpy as np
 import torch
 from device_results import write_device_results
 from host_speed import host_fields, host_lines, measure_host_speed
 from lerobot.configs.types import FeatureType, PolicyFeature
-from policy_latency import time_actions
+from policy_latency import latency_summary, time_actions
 
 from optimus_policy.bc_rnn.lstm_step import lstm_step
 from optimus_policy.evaluation.threads import rollout_threads_for
@@ -76,11 +75,6 @@ def time_lstm_steps(lstm: torch.nn.LSTM, device: str, steps: int, via_module: bo
     return times
 
 
-def _summary(seconds: list[float]) -> dict[str, float]:
-    ms = np.array(seconds) * 1e3
-    return {"median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90))}
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cpu")
@@ -105,7 +99,7 @@ def main() -> int:
         times[LSTM_STEP_VIA_MODULE] += time_lstm_steps(lstm, args.device, per_round, True)
         times[LSTM_STEP_WRITTEN_OUT] += time_lstm_steps(lstm, args.device, per_round, False)
     host_after = measure_host_speed() if args.device == "cpu" else None
-    rows = [{"name": name, "threads": threads} | _summary(t) for name, t in times.items()]
+    rows = [{"name": name, "threads": threads} | latency_summary(t) for name, t in times.items()]
     by_name = {row["name"]: row for row in rows}
     module_over_step = (
         by_name[LSTM_STEP_VIA_MODULE]["median_ms"] / by_name[LSTM_STEP_WRITTEN_OUT]["median_ms"]

@@ -115,11 +115,13 @@ def measure_interleaved(
         for name, policy in policies.items():
             torch.set_num_threads(threads[name])
             times[name] += time_actions(policy, device, max(1, actions // rounds), warmup=8)
-    results = {}
-    for name, samples in times.items():
-        ms = np.array(samples) * 1e3
-        results[name] = {"median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90))}
-    return results
+    return {name: latency_summary(samples) for name, samples in times.items()}
+
+
+def latency_summary(seconds: list[float]) -> dict[str, float]:
+    """The median and 90th percentile, in milliseconds, of per-action ``seconds``."""
+    ms = np.array(seconds) * 1e3
+    return {"median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90))}
 
 
 def expert_per_action(episodes: int) -> dict:
