@@ -110,6 +110,20 @@ def _support_box(model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, 
     )
 
 
+def touches(
+    model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, obj: str, support: str
+) -> bool:
+    """Whether object ``obj`` touches ``support`` (another object or a surface)."""
+    slot = index.object_slot(obj)
+    if support in index.object_names:
+        support_geoms = index.object_geoms[index.object_slot(support)]
+    elif support in index.surface_names:
+        support_geoms = np.array([index.surface_geoms[index.surface_names.index(support)]])
+    else:
+        raise KeyError(f"{support!r} is neither an object nor a surface of this scene.")
+    return in_contact(data, index.object_geoms[slot], support_geoms)
+
+
 def _is_box_object(model: mujoco.MjModel, index: SceneIndex, name: str) -> bool:
     geoms = index.object_geoms[index.object_slot(name)]
     return len(geoms) == 1 and model.geom_type[geoms[0]] == mujoco.mjtGeom.mjGEOM_BOX
