@@ -73,6 +73,11 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, tmp_path):
     assert policy["latency_median_ms"] > 0
     assert expert["name"] == "TAMP expert" and expert["success_mean"] == 1.0
     assert len(report["episode_results"]) == 2
+    # Two training steps do not stack blocks: each failure is named, and counted.
+    failed = [r for r in report["episode_results"] if not r["success"]]
+    assert all(r["failure"] for r in failed)
+    assert sum(policy["failures"].values()) == len(failed)
+    assert expert["failures"] == {}
     assert report["videos"] and all(path.endswith(".mp4") for path in report["videos"])
     assert report["gripper_vote"] is False and report["most_likely_mode"] is False
     assert report["torch_threads"] == rollout_threads_for("cpu", has_cameras=False)
@@ -106,6 +111,21 @@ def test_the_interval_over_seeds_needs_two_seeds():
     # mean 0.7, sample std 0.1, t(0.975, 2) = 4.303: 0.7 -+ 4.303 * 0.1 / sqrt(3)
     assert three.success_mean == pytest.approx(0.7)
     assert three.success_ci95 == pytest.approx((0.4516, 0.9484), abs=1e-4)
+
+
+def test_failures_are_counted_by_reason_most_frequent_first():
+    from optimus_policy.evaluation.report import markdown, summarise
+    from optimus_policy.evaluation.rollout import EpisodeResult
+
+    reasons = [None, "dropped cube_1", "never grasped cube_1", "never grasped cube_1"]
+    results = [
+        EpisodeResult(i, 0, reason is None, 50, [0.001], failure=reason)
+        for i, reason in enumerate(reasons)
+    ]
+    summary = summarise("policy", results)
+    assert list(summary.failures.items()) == [("never grasped cube_1", 2), ("dropped cube_1", 1)]
+    assert "| policy | never grasped cube_1 | 2 |" in markdown([summary])
+    assert "by reason" not in markdown([summarise("perfect", results[:1])])
 
 
 def test_a_checkpoint_that_does_not_fit_the_env_fails_before_rolling_out():

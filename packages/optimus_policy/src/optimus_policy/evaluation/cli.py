@@ -3,18 +3,19 @@
     optimus-eval --policy outputs/train/stack/checkpoints/last/pretrained_model \\
         --dataset data/stack --episodes 50 --seeds 3 [--expert] [--videos]
 
-Resets the env (the one the dataset was generated in, with the same kwargs) to the initial
-simulator states of the dataset's validation episodes, rolls the policy out once per
-seed, and reports the success rate with a 95% interval over seeds and the per-action
-latency. ``--expert`` also runs the TAMP expert from the same states (the paper's
-OPTIMUS-versus-TAMP comparison). ``--gripper-vote`` decides the gripper (the last action
-dimension of every Optimus env) by the policy's whole predicted distribution instead of
-the sampled mode (``gripper_vote_dim``, common/gmm); ``--most-likely-mode`` acts with the
-highest-weight mode instead of a sampled one (``most_likely_mode``). Without either the
-protocol is the paper's. A policy without cameras acts on one CPU thread
-(evaluation/threads). A policy trained with ``ema_decay`` acts with its weights' moving
-average (common/ema); ``--no-ema`` acts with its training weights instead, to compare the
-two on one checkpoint. Needs ``optimus-policy[sim]``.
+Resets the env (the one the dataset was generated in, with the same kwargs) to the
+initial simulator states of the dataset's validation episodes, rolls the policy out once
+per seed, and reports the success rate with a 95% interval over seeds, the per-action
+latency, and the failed episodes by reason (``optimus_envs.outcome``). ``--expert`` also
+runs the TAMP expert from the same states (the paper's OPTIMUS-versus-TAMP comparison).
+``--gripper-vote`` decides the gripper (the last action dimension of every Optimus env)
+by the policy's whole predicted distribution instead of the sampled mode
+(``gripper_vote_dim``, common/gmm); ``--most-likely-mode`` acts with the highest-weight
+mode instead of a sampled one (``most_likely_mode``). Without either the protocol is the
+paper's. A policy without cameras acts on one CPU thread (evaluation/threads). A policy
+trained with ``ema_decay`` acts with its weights' moving average (common/ema);
+``--no-ema`` acts with its training weights instead, to compare the two on one
+checkpoint. Needs ``optimus-policy[sim]``.
 """
 
 from __future__ import annotations
@@ -166,7 +167,13 @@ def evaluate(args: argparse.Namespace) -> dict:
         report["most_likely_mode"] = config.most_likely_mode
         report["ema_decay"] = config.ema_decay if config.act_with_ema else None
         report["episode_results"] = [
-            {"episode": r.episode_index, "seed": r.seed, "success": r.success, "steps": r.steps}
+            {
+                "episode": r.episode_index,
+                "seed": r.seed,
+                "success": r.success,
+                "steps": r.steps,
+                "failure": r.failure,
+            }
             for r in results
         ]
     if args.expert:

@@ -1,8 +1,10 @@
-"""Summaries of evaluation runs: success per seed with a 95% interval over seeds."""
+"""Summaries of evaluation runs: success per seed with a 95% interval over seeds, and the
+failed episodes counted by reason."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections import Counter
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import stats
@@ -22,6 +24,9 @@ class Summary:
     latency_median_ms: float
     latency_p90_ms: float
     mean_steps_successful: float | None
+    # Failed episodes by reason, most frequent first (empty in results saved before
+    # evaluations recorded reasons, so that those still load).
+    failures: dict[str, int] = field(default_factory=dict)
 
 
 def summarise(name: str, results: list[EpisodeResult]) -> Summary:
@@ -36,6 +41,7 @@ def summarise(name: str, results: list[EpisodeResult]) -> Summary:
         interval = (max(0.0, mean - half), min(1.0, mean + half))
     latencies = np.array([t for r in results for t in r.action_latencies_s]) * 1e3
     successful = [r.steps for r in results if r.success]
+    failures = Counter(r.failure or "unknown" for r in results if not r.success)
     return Summary(
         name=name,
         episodes_per_seed=len(results) // max(len(seeds), 1),
@@ -46,6 +52,7 @@ def summarise(name: str, results: list[EpisodeResult]) -> Summary:
         latency_median_ms=float(np.median(latencies)) if latencies.size else float("nan"),
         latency_p90_ms=float(np.percentile(latencies, 90)) if latencies.size else float("nan"),
         mean_steps_successful=float(np.mean(successful)) if successful else None,
+        failures=dict(failures.most_common()),
     )
 
 
@@ -70,4 +77,10 @@ def markdown(summaries: list[Summary]) -> str:
             f"| {s.name} | {100 * s.success_mean:.1f}% | {interval} | "
             f"{per_seed} | {s.latency_median_ms:.2f} / {s.latency_p90_ms:.2f} ms | {steps} |"
         )
+    failing = [s for s in summaries if s.failures]
+    if failing:
+        lines += ["", "Failed episodes by reason (all seeds):", ""]
+        lines += ["| agent | reason | episodes |", "|---|---|---:|"]
+        for s in failing:
+            lines += [f"| {s.name} | {reason} | {n} |" for reason, n in s.failures.items()]
     return "\n".join(lines)

@@ -2,7 +2,8 @@
 
 The observation path is LeRobot's own: ``preprocess_observation`` (env dict -> policy
 keys), the policy's preprocessor (normalisation), ``select_action``, and the
-postprocessor. The per-action latency covers all of it.
+postprocessor. The per-action latency covers all of it. Every episode also records why
+it failed, when it did (``optimus_envs.outcome``: never grasped, dropped, ...).
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ class EpisodeResult:
     steps: int
     action_latencies_s: list[float] = field(default_factory=list)
     frames: list[np.ndarray] = field(default_factory=list)
+    # None on success; e.g. "never grasped cube_1" (optimus_envs.outcome.OutcomeTracker).
+    failure: str | None = None
 
 
 def run_policy_episode(
@@ -36,9 +39,13 @@ def run_policy_episode(
 ) -> EpisodeResult:
     from lerobot.envs.utils import preprocess_observation
 
+    from optimus_envs.outcome import OutcomeTracker
+
     torch.manual_seed(seed)
     observation, _ = env.reset(options={"sim_state": sim_state})
     policy.reset()
+    outcome = OutcomeTracker(env.unwrapped)
+    outcome.observe()
     result = EpisodeResult(episode_index, seed, False, 0)
     if record_video:
         result.frames.append(env.render())
@@ -49,11 +56,13 @@ def run_policy_episode(
         action = action[0].to(torch.float32).numpy()
         result.action_latencies_s.append(time.perf_counter() - started)
         observation, _, terminated, truncated, info = env.step(action)
+        outcome.observe()
         result.steps += 1
         if record_video:
             result.frames.append(env.render())
         if terminated or truncated:
             result.success = bool(info["is_success"])
+            result.failure = None if result.success else outcome.outcome().failure
             return result
 
 
@@ -62,11 +71,15 @@ def run_expert_episode(
 ) -> EpisodeResult:
     """The TAMP expert from the same state; its latency is plan time plus control, per action.
 
-    An expert that cannot plan (or runs out of replans) fails the episode.
+    An expert that cannot plan (or runs out of replans) fails the episode, with the failure
+    ``"expert gave up"``.
     """
+    from optimus_envs.outcome import OutcomeTracker
     from optimus_tamp.execution.expert import ExpertFailure
 
     expert.reset(seed=seed, options={"sim_state": sim_state})
+    outcome = OutcomeTracker(expert.unwrapped)
+    outcome.observe()
     result = EpisodeResult(episode_index, seed, False, 0)
     if record_video:
         result.frames.append(expert.render())
@@ -74,6 +87,7 @@ def run_expert_episode(
     try:
         while True:
             _, _, terminated, truncated, info = expert.step(expert.expert_action())
+            outcome.observe()
             result.steps += 1
             if record_video:
                 result.frames.append(expert.render())
@@ -81,8 +95,11 @@ def run_expert_episode(
                 break
     except ExpertFailure:
         info = {"is_success": False}
+        result.failure = "expert gave up"
     stats = expert.expert_info()
     per_action = (stats["plan_time_s"] + stats["compute_time_s"]) / max(result.steps, 1)
     result.success = bool(info["is_success"])
+    if not result.success and result.failure is None:
+        result.failure = outcome.outcome().failure
     result.action_latencies_s = [per_action] * max(result.steps, 1)
     return result
