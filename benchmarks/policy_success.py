@@ -238,7 +238,8 @@ def evaluate_cached(
     episodes to the full horizon), so each policy's result is saved in its run directory
     as it finishes: a killed leaderboard resumes, and a run evaluated while another still
     trains is not evaluated again. The result is reused only for the same checkpoint
-    step, dataset, problems, seeds, gripper mode, averaging, EMA use and episode limit.
+    step, dataset, problems, seeds, gripper mode, averaging, EMA use and episode limit, and
+    only if it names its failures' reasons.
     With ``average_last`` the policy is the average of the run's last checkpoints; with
     ``no_ema`` a run trained with an EMA acts with its training weights; ``checkpoint``
     (one of the run's saved ``pretrained_model`` directories) is acted with instead of
@@ -265,8 +266,11 @@ def evaluate_cached(
     path = run / "leaderboard_eval" / f"{name}.json"
     if path.exists():
         saved = json.loads(path.read_text())
-        # Results saved before averaging and EMAs existed are of the plain last checkpoint.
-        if {"average_last": None, "no_ema": False} | saved["key"] == key:
+        # Results saved before averaging and EMAs existed are of the plain last checkpoint;
+        # those saved before evaluations named failure reasons are evaluated again (the
+        # rollouts are seeded, so the same success rate comes back, with its reasons).
+        has_reasons = all("failures" in s for s in saved["summaries"])
+        if has_reasons and {"average_last": None, "no_ema": False} | saved["key"] == key:
             print(f"Reusing {path} (same checkpoint, problems and horizon).", flush=True)
             return saved["summaries"]
     policy = averaged_model(run, average_last) if average_last else (checkpoint or run)
