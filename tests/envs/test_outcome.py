@@ -61,11 +61,20 @@ def test_block_in_hand_is_still_held(env):
     assert tracker.outcome().failure == "still holding cube_1"
 
 
-def test_block_let_go_beside_the_base_was_dropped(env):
+def test_block_let_go_away_from_the_base_was_dropped_before_it(env):
     tracker = OutcomeTracker(env.unwrapped)
-    _pick_and_place(env, tracker, 0, 4)
+    _pick_and_place(env, tracker, 0, 4)  # lifted where it stood, beside the base
     _open_and_wait(env, tracker)
-    assert tracker.outcome().failure == "dropped cube_1"
+    assert tracker.outcome().failure == "dropped cube_1 before cube_0"
+
+
+def test_block_let_go_over_the_base_and_found_beside_it_fell_off(env):
+    tracker = OutcomeTracker(env.unwrapped)
+    _pick_and_place(env, tracker, 0, 5)  # carried to above the base
+    _open_and_wait(env, tracker, steps=5)  # let go over it
+    beside = env.unwrapped.oracle().object("cube_0").pose.position + np.array([0.0, 0.1, -0.005])
+    _teleport(env, "cube_1", beside)  # where a block that rolled off would lie
+    assert tracker.outcome().failure == "cube_1 fell off cube_0"
 
 
 def test_block_pinched_on_the_base_is_not_released(env):

@@ -1,9 +1,10 @@
 """Why an episode failed, named from the physical state: the evaluation's failure reasons.
 
 A success rate says how often a policy fails, not how. :class:`OutcomeTracker` watches an
-episode (which objects the fingers pinched, step by step) and at its end names the first
-goal fact that does not hold and what became of its object: never grasped, still in the
-hand, dropped, fallen off the table, or put on its support without settling there. The
+episode (which objects the fingers pinched, and where each was let go) and at its end
+names the first goal fact that does not hold and what became of its object: never
+grasped, still in the hand, let go over its support but fallen off it, dropped before
+reaching it, fallen off the table, or put on its support without settling there. The
 reasons come from the same predicates that judge success (``tasks/predicates``), so a
 policy and the TAMP expert are diagnosed by one standard, and they are a small fixed
 vocabulary per object so that counts over episodes add up.
@@ -14,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from optimus_envs.env import OptimusEnv
-from optimus_envs.tasks.predicates import fact_holds, held_objects, touches
+from optimus_envs.tasks.predicates import fact_holds, held_objects, over_support, touches
 from optimus_envs.world_state import Fact
 
 
@@ -32,16 +33,28 @@ class OutcomeTracker:
     """Records an episode's grasps and names its outcome from the final state.
 
     Call :meth:`observe` after ``reset`` and after every ``step``, then :meth:`outcome` at
-    the end. Only the grasps need a history; everything else is read from the final state.
+    the end. Only the grasps need a history: which objects were ever pinched, and whether
+    each was over its goal support when last let go. Everything else is read from the
+    final state.
     """
 
     def __init__(self, env: OptimusEnv) -> None:
         self.env = env
+        self._support = {fact[1]: fact[2] for fact in reversed(env.task.goal())}
+        self._held: set[str] = set()
         self._ever_held: set[str] = set()
+        self._let_go_over_support: dict[str, bool] = {}
 
     def observe(self) -> None:
         e = self.env
-        self._ever_held.update(held_objects(e.model, e.data, e.index))
+        held = set(held_objects(e.model, e.data, e.index))
+        for obj in self._held - held:
+            if obj in self._support:
+                self._let_go_over_support[obj] = over_support(
+                    e.model, e.data, e.index, obj, self._support[obj]
+                )
+        self._held = held
+        self._ever_held |= held
 
     def outcome(self) -> EpisodeOutcome:
         """The episode's outcome. The failure reasons, checked in this order, are:
@@ -52,7 +65,10 @@ class OutcomeTracker:
         - ``"A fell off the table"``: A's centre is below the table top;
         - ``"A not settled on B"``: A touches its support B but does not rest on it (tilted,
           off the footprint, too high or still moving);
-        - ``"dropped A"``: A was pinched at some point and now lies elsewhere.
+        - ``"A fell off B"``: A was last let go with its centre over B, and lies elsewhere
+          (a misaligned or too hasty place);
+        - ``"dropped A before B"``: A was last let go away from B (it slipped, or the
+          gripper opened early).
         """
         e = self.env
         goal = e.task.goal()
@@ -70,8 +86,10 @@ class OutcomeTracker:
             failure = f"{obj} fell off the table"
         elif touches(e.model, e.data, e.index, obj, support):
             failure = f"{obj} not settled on {support}"
+        elif self._let_go_over_support.get(obj, False):
+            failure = f"{obj} fell off {support}"
         else:
-            failure = f"dropped {obj}"
+            failure = f"dropped {obj} before {support}"
         return EpisodeOutcome(False, failure, unmet)
 
     def _below_table(self, obj: str) -> bool:

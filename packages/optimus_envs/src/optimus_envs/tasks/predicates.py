@@ -124,6 +124,14 @@ def touches(
     return in_contact(data, index.object_geoms[slot], support_geoms)
 
 
+def over_support(
+    model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, obj: str, support: str
+) -> bool:
+    """Whether the centre of object ``obj`` lies over (or under) the top face of ``support``."""
+    body = index.object_bodies[index.object_slot(obj)]
+    return _support_box(model, data, index, support).covers(data.xpos[body].copy())
+
+
 def _is_box_object(model: mujoco.MjModel, index: SceneIndex, name: str) -> bool:
     geoms = index.object_geoms[index.object_slot(name)]
     return len(geoms) == 1 and model.geom_type[geoms[0]] == mujoco.mjtGeom.mjGEOM_BOX
