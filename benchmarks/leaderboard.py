@@ -9,7 +9,9 @@ and writes ``benchmarks/results/leaderboard.{json,md,png}``:
 
 - a headline table with the best row of each method and training recipe;
 - the full table, one row per method, recipe, way of acting (training weights or their
-  EMA, with the gripper vote, a checkpoint average) and training length;
+  EMA, with the gripper vote, a checkpoint average) and training length, with each row's
+  most frequent failure reason (``optimus_envs.outcome``; "not recorded" for reports
+  saved before the reasons were);
 - the recipes trained more than once (LeRobot's ``--seed``, ``policy_success.py
   --train-seed``): each run's success and their mean, at each training length, since a
   95% interval over evaluation seeds says nothing of the spread between training runs;
@@ -80,10 +82,22 @@ class Entry:
     source: str  # the report's markdown, relative to the results directory
     training_seed: int | None  # None for the expert
     shared_recipe: str  # the recipe without its training seed: what training runs share
+    # Failed episodes by reason, most frequent first; None in reports saved before
+    # optimus-eval named the reasons.
+    failures: tuple[tuple[str, int], ...] | None = None
 
     @property
     def series(self) -> tuple[str, str, str]:
         return (self.method, self.recipe, self.acting)
+
+    def main_failure(self) -> str:
+        """The most frequent failure reason and its share of the failed episodes."""
+        if self.failures is None:
+            return "not recorded"
+        if not self.failures:
+            return "none"
+        reason, count = self.failures[0]
+        return f"{reason} ({count} of {sum(n for _, n in self.failures)})"
 
 
 @dataclass(frozen=True)
@@ -147,6 +161,7 @@ def entries_of(report: dict, source: str) -> list[Entry]:
             "success_ci95": None if ci is None else (ci[0], ci[1]),
             "success_per_seed": summary["success_per_seed"],
             "source": source,
+            "failures": None if "failures" not in summary else tuple(summary["failures"].items()),
         }
         if summary["name"] == EXPERT:
             entries.append(
@@ -202,7 +217,10 @@ def collect(results: Path) -> dict[Condition, list[Entry]]:
         for entry in entries_of(report, source):
             # The expert, and a run's cached evaluation, can appear in several reports.
             key = (*entry.series, entry.steps, entry.success_mean, tuple(entry.success_per_seed))
-            rows.setdefault(key, entry)
+            held = rows.get(key)
+            # A run evaluated again since reasons were recorded: keep the copy that has them.
+            if held is None or (held.failures is None and entry.failures is not None):
+                rows[key] = entry
     return {c: sorted(rows.values(), key=_order) for c, rows in by_condition.items()}
 
 
@@ -263,8 +281,9 @@ def training_runs_table(runs: list[TrainingRuns]) -> list[str]:
 
 def markdown_table(entries: list[Entry]) -> list[str]:
     lines = [
-        "| method | recipe | acting with | steps | success | 95% CI | per seed | results |",
-        "|---|---|---|---:|---:|---|---|---|",
+        "| method | recipe | acting with | steps | success | 95% CI | per seed "
+        "| most frequent failure | results |",
+        "|---|---|---|---:|---:|---|---|---|---|",
     ]
     for e in entries:
         ci = format_ci95(e.success_ci95)
@@ -272,7 +291,7 @@ def markdown_table(entries: list[Entry]) -> list[str]:
         steps = "-" if e.steps is None else f"{e.steps // 1000}K"
         lines.append(
             f"| {e.method} | {e.recipe} | {e.acting} | {steps} | {100 * e.success_mean:.1f}% "
-            f"| {ci} | {per_seed} | `{e.source}` |"
+            f"| {ci} | {per_seed} | {e.main_failure()} | `{e.source}` |"
         )
     return lines
 

@@ -130,3 +130,23 @@ def test_runs_of_one_recipe_with_other_training_seeds_are_set_side_by_side(tmp_p
     )
     assert runs.mean == pytest.approx((0.8 + 29 / 30) / 2)
     assert leaderboard.training_runs_table([runs])[-1].endswith("| 88.3% | 1000: 80.0%, 1: 96.7% |")
+
+
+def test_a_repeat_that_names_its_failures_replaces_one_that_does_not(tmp_path):
+    gmm = {"optimus_transformer_gmm": PAPER_TRAINING}
+    name = "optimus_transformer_gmm (lowdim)"
+    older = summary(name, [0.8, 0.8, 0.8])
+    newer = older | {"failures": {"cube_1 fell off cube_0": 20, "never grasped cube_1": 10}}
+    for directory, row in (("a_older", older), ("b_newer", newer)):
+        (tmp_path / directory).mkdir()
+        body = report(1000, [row], gmm)
+        (tmp_path / directory / "policy_success.json").write_text(json.dumps(body))
+
+    (entry,) = next(iter(leaderboard.collect(tmp_path).values()))
+    assert entry.source == "b_newer/policy_success.md"
+    assert entry.main_failure() == "cube_1 fell off cube_0 (20 of 30)"
+    assert "| cube_1 fell off cube_0 (20 of 30) |" in leaderboard.markdown_table([entry])[-1]
+    old = leaderboard.entries_of(report(1000, [older], gmm), "a_older/policy_success.md")
+    assert old[0].main_failure() == "not recorded"
+    perfect = report(1000, [summary(name, [1.0] * 3) | {"failures": {}}], gmm)
+    assert leaderboard.entries_of(perfect, "p.md")[0].main_failure() == "none"
