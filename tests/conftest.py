@@ -19,6 +19,13 @@ def stack_state_env():
     env.close()
 
 
+@pytest.fixture
+def reset_stack_env(stack_state_env):
+    """The state-observation Stack env, reset with seed 0."""
+    stack_state_env.reset(seed=0)
+    return stack_state_env
+
+
 def hold_action(env) -> np.ndarray:
     """Zero motion with the gripper open."""
     action = np.zeros(env.action_space.shape, np.float32)

@@ -6,11 +6,8 @@ import pytest
 
 
 @pytest.fixture
-def env():
-    env = gym.make("Optimus/Stack-v0", obs_type="state")
-    env.reset(seed=0)
-    yield env
-    env.close()
+def env(reset_stack_env):
+    return reset_stack_env
 
 
 @pytest.mark.parametrize(

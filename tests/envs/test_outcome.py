@@ -1,6 +1,5 @@
 """Failure reasons, each on a state built for it with the scripted pick and real physics."""
 
-import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
@@ -12,11 +11,8 @@ from ..conftest import hold_action
 
 
 @pytest.fixture
-def env():
-    env = gym.make("Optimus/Stack-v0", obs_type="state")
-    env.reset(seed=0)
-    yield env
-    env.close()
+def env(reset_stack_env):
+    return reset_stack_env
 
 
 def _run(env, tracker, actions):

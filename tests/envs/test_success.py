@@ -40,11 +40,8 @@ def _tower(env, names, x=0.5, y=0.0, base_z=TABLE_Z):
 
 
 @pytest.fixture
-def stack_env():
-    env = gym.make("Optimus/Stack-v0", obs_type="state")
-    env.reset(seed=0)
-    yield env
-    env.close()
+def stack_env(reset_stack_env):
+    return reset_stack_env
 
 
 def test_stacked_blocks_succeed(stack_env):
