@@ -113,15 +113,9 @@ def _support_box(model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, 
 def touches(
     model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, obj: str, support: str
 ) -> bool:
-    """Whether object ``obj`` touches ``support`` (another object or a surface)."""
-    slot = index.object_slot(obj)
-    if support in index.object_names:
-        support_geoms = index.object_geoms[index.object_slot(support)]
-    elif support in index.surface_names:
-        support_geoms = np.array([index.surface_geoms[index.surface_names.index(support)]])
-    else:
-        raise KeyError(f"{support!r} is neither an object nor a surface of this scene.")
-    return in_contact(data, index.object_geoms[slot], support_geoms)
+    """Whether object ``obj`` touches ``support`` (a block or a surface)."""
+    support_geoms = _support_box(model, data, index, support).geoms
+    return in_contact(data, index.object_geoms[index.object_slot(obj)], support_geoms)
 
 
 def over_support(
