@@ -40,7 +40,8 @@ class OutcomeTracker:
 
     def __init__(self, env: OptimusEnv) -> None:
         self.env = env
-        self._support = {fact[1]: fact[2] for fact in reversed(env.task.goal())}
+        self._goal = env.task.goal()
+        self._support = {fact[1]: fact[2] for fact in reversed(self._goal)}
         self._held: set[str] = set()
         self._ever_held: set[str] = set()
         self._let_go_over_support: dict[str, bool] = {}
@@ -71,8 +72,7 @@ class OutcomeTracker:
           gripper opened early).
         """
         e = self.env
-        goal = e.task.goal()
-        unmet = tuple(f for f in goal if not fact_holds(e.model, e.data, e.index, f))
+        unmet = tuple(f for f in self._goal if not fact_holds(e.model, e.data, e.index, f))
         held = held_objects(e.model, e.data, e.index)
         if not unmet:
             failure = "not released" if held else None
