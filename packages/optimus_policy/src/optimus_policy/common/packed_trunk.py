@@ -22,8 +22,8 @@ The plan is only for acting: :class:`~optimus_policy.common.vision.VisualEncoder
 it in eval mode with gradients off, and falls back to the eager trunk otherwise. Weights
 are never used stale: any change to a source tensor (reassigned, moved to new storage
 by ``.to()`` or an EMA swap, or written in place, which bumps its version counter)
-re-packs before the next call, and the encoder also drops the plans on every mode
-switch and state-dict load.
+re-packs before the next call (:mod:`optimus_policy.common.inference_plan`), and the
+encoder also drops the plans on every mode switch and state-dict load.
 """
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ import torch
 from torch import nn
 from torch.nn.utils.fusion import fuse_conv_bn_weights
 from torchvision.models.resnet import BasicBlock
+
+from optimus_policy.common.inference_plan import PlanCache
 
 
 def packing_supported() -> bool:
@@ -137,22 +139,14 @@ class _Plan:
         return x
 
 
-class PackedTrunk:
+class PackedTrunk(PlanCache[_Plan]):
     """Runs a torchvision ResNet trunk (stem, max-pool, BasicBlock stages) packed.
 
-    ``trunk`` is passed at every call rather than held, so that copies of the owning
-    module bring their own weights. Plans are built per input shape on first use and
-    dropped when any source tensor changes or :meth:`clear` is called. Copies and
-    pickles start empty (packed oneDNN tensors have no storage to copy).
+    ``trunk`` is passed at every call; plans are built per input shape on first use and
+    dropped when any source tensor changes or :meth:`clear` is called
+    (:class:`~optimus_policy.common.inference_plan.PlanCache`). Copies and pickles start
+    empty (packed oneDNN tensors have no storage to copy).
     """
-
-    #: Input shapes kept packed at once: the cached rollout (one frame) and the naive
-    #: one (the whole window) alternate in the latency benchmark.
-    max_plans = 4
-
-    def __init__(self) -> None:
-        self._plans: dict[torch.Size, _Plan] = {}
-        self._sources: list[_Source] = []
 
     @staticmethod
     def check_structure(trunk: nn.Sequential) -> None:
@@ -173,53 +167,6 @@ class PackedTrunk:
                 "BasicBlock stages); this trunk differs. Turn off config.pack_cpu_encoders."
             )
 
-    def clear(self) -> None:
-        self._plans.clear()
-        self._sources = []
-
     def __call__(self, trunk: nn.Sequential, images: torch.Tensor) -> torch.Tensor:
-        # Walking the modules costs ~0.2 ms a call; checking the slots found at the last
-        # walk costs a fraction of that, so walk only after a change.
-        if not self._sources or not _unchanged(self._sources):
-            self.clear()
-            self._sources = _sources(trunk)
-        plan = self._plans.get(images.shape)
-        if plan is None:
-            if len(self._plans) >= self.max_plans:
-                self._plans.pop(next(iter(self._plans)))
-            plan = self._plans[images.shape] = _Plan(trunk, images.shape)
+        plan = self.plan(trunk, images.shape, lambda: _Plan(trunk, images.shape))
         return plan(images.contiguous())
-
-    def __deepcopy__(self, memo) -> PackedTrunk:
-        return PackedTrunk()
-
-    def __getstate__(self) -> dict:
-        return {}
-
-    def __setstate__(self, state: dict) -> None:
-        self.__init__()
-
-
-#: A parameter or buffer slot as it was when the plans were packed: the module's
-#: ``_parameters`` or ``_buffers`` dict, the name, the tensor, its storage and version.
-_Source = tuple[dict, str, torch.Tensor, int, int]
-
-
-def _sources(trunk: nn.Module) -> list[_Source]:
-    return [
-        (slots, name, tensor, tensor.data_ptr(), tensor._version)
-        for module in trunk.modules()
-        for slots in (module._parameters, module._buffers)
-        for name, tensor in slots.items()
-        if tensor is not None
-    ]
-
-
-def _unchanged(sources: list[_Source]) -> bool:
-    """Every slot holds the same tensor (not reassigned), on the same storage (not moved
-    by ``.to()`` or an EMA swap), at the same version (not written in place)."""
-    for slots, name, tensor, data_ptr, version in sources:
-        current = slots.get(name)
-        if current is not tensor or current.data_ptr() != data_ptr or current._version != version:
-            return False
-    return True

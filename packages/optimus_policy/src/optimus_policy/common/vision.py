@@ -11,6 +11,7 @@ import torch
 import torchvision
 from torch import nn
 
+from optimus_policy.common.inference_plan import plan_applies
 from optimus_policy.common.packed_trunk import PackedTrunk, packing_supported
 
 
@@ -95,18 +96,7 @@ class VisualEncoder(nn.Module):
 
     def _acting_packed(self, images: torch.Tensor) -> bool:
         # The plan has no backward and folds BatchNorm's running statistics: eval only.
-        # Under torch.compile, Inductor's own freezing packs the trunk; under autocast the
-        # eager trunk runs in the autocast dtype, which the float32 plan would ignore.
-        return (
-            self.packed_trunk is not None
-            and not self.training
-            and not torch.is_grad_enabled()
-            and not torch.compiler.is_compiling()
-            and not torch.is_autocast_enabled("cpu")
-            and images.device.type == "cpu"
-            and images.dtype == torch.float32
-            and self.trunk[0].weight.device.type == "cpu"
-        )
+        return self.packed_trunk is not None and plan_applies(self, images, self.trunk[0].weight)
 
 
 def drop_packed_plans(module: VisualEncoder, incompatible_keys) -> None:
