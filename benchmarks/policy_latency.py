@@ -5,8 +5,9 @@
 For each preset (``30M``, ``100M``, ``lowdim``) the Transformer-GMM acts on a realistic
 observation (two 84x84 cameras and proprioception, or state only for ``lowdim``) with
 ``cache_rollout_tokens`` on (encode only the new frame) and off (re-encode the window,
-robomimic's way), and on the CPU the cached camera presets once more with the eager
-ResNet trunk instead of the packed one (``pack_cpu_encoders``), its peer. Latency is the
+robomimic's way); on the CPU, each cached preset once more with the eager transformer
+instead of the packed one (``pack_cpu_transformer``), and the camera presets with the
+eager ResNet trunk instead of the packed one (``pack_cpu_encoders``), their peers. Latency is the
 median over steady-state actions of ``select_action``, eager fp32, on CUDA or on the CPU
 threads that ``optimus-eval``'s rollouts use (``evaluation.threads``: ``--threads`` for
 the camera presets, one for ``lowdim``, whose batch-one products are too small to split),
@@ -44,11 +45,12 @@ PAPER_GPU_MS = 21.0
 
 @dataclass(frozen=True)
 class Variant:
-    """One timed way of acting: token caching, the packed trunk, and the CPU threads."""
+    """One timed way of acting: token caching, the packed plans, and the CPU threads."""
 
     cached: bool
-    packed: bool
+    packed_trunk: bool
     threads: int
+    packed_transformer: bool = True
 
 
 def _features(cameras: bool) -> dict[str, PolicyFeature]:
@@ -60,7 +62,13 @@ def _features(cameras: bool) -> dict[str, PolicyFeature]:
     return features
 
 
-def _policy(preset: str, device: str, cached: bool, packed: bool = True):
+def _policy(
+    preset: str,
+    device: str,
+    cached: bool,
+    packed_trunk: bool = True,
+    packed_transformer: bool = True,
+):
     from optimus_policy.transformer_gmm.configuration_transformer_gmm import (
         OptimusTransformerGMMConfig,
     )
@@ -70,7 +78,8 @@ def _policy(preset: str, device: str, cached: bool, packed: bool = True):
         preset=preset,
         device=device,
         cache_rollout_tokens=cached,
-        pack_cpu_encoders=packed,
+        pack_cpu_encoders=packed_trunk,
+        pack_cpu_transformer=packed_transformer,
         input_features=_features(preset != "lowdim"),
         output_features={"action": PolicyFeature(FeatureType.ACTION, (7,))},
     )
@@ -140,6 +149,15 @@ def expert_per_action(episodes: int) -> dict:
     return {"median_ms": 1e3 * float(np.median(per_action)), "episodes": episodes}
 
 
+def _peer_ratios(by_name: dict, peer: str) -> dict[str, float]:
+    """Per preset, the median of ``"<preset> cached, <peer>"`` over ``"<preset> cached"``."""
+    return {
+        p: by_name[f"{p} cached, {peer}"]["median_ms"] / by_name[f"{p} cached"]["median_ms"]
+        for p in ("30M", "100M", "lowdim")
+        if f"{p} cached, {peer}" in by_name
+    }
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cpu")
@@ -157,9 +175,12 @@ def main() -> int:
     for preset in ("30M", "100M", "lowdim"):
         cameras = preset != "lowdim"
         threads = rollout_threads_for(args.device, cameras)  # as optimus-eval's rollouts
-        # The eager-trunk row is the peer of the packed one (common/packed_trunk), and the
-        # lowdim row on --threads the peer of its rollout's single thread.
+        # The eager rows are the peers of the packed plans (common/packed_trunk and
+        # common/packed_gpt), and the lowdim row on --threads the peer of its rollout's
+        # single thread.
         variants = {f"{preset} cached": Variant(True, True, threads)}
+        if args.device == "cpu":
+            variants[f"{preset} cached, eager transformer"] = Variant(True, True, threads, False)
         if cameras and args.device == "cpu":
             variants[f"{preset} cached, eager trunk"] = Variant(True, False, threads)
         if threads != args.threads:
@@ -170,7 +191,13 @@ def main() -> int:
             # Inductor freezes the eager trunk itself; the packed plan is never traced.
             variants["30M compiled"] = Variant(True, False, threads)
         policies = {
-            name: _policy(preset, args.device, variant.cached, variant.packed)
+            name: _policy(
+                preset,
+                args.device,
+                variant.cached,
+                variant.packed_trunk,
+                variant.packed_transformer,
+            )
             for name, variant in variants.items()
         }
         if "30M compiled" in policies:
@@ -193,7 +220,8 @@ def main() -> int:
                 "name": name,
                 "preset": preset,
                 "cached": variant.cached,
-                "packed_trunk": variant.packed and cameras and args.device == "cpu",
+                "packed_trunk": variant.packed_trunk and cameras and args.device == "cpu",
+                "packed_transformer": variant.packed_transformer and args.device == "cpu",
                 "compiled": name.endswith("compiled"),
                 "threads": variant.threads,
             } | results[name]
@@ -208,11 +236,8 @@ def main() -> int:
         p: by_name[f"{p} naive"]["median_ms"] / by_name[f"{p} cached"]["median_ms"]
         for p in ("30M", "100M", "lowdim")
     }
-    packing_gains = {
-        p: by_name[f"{p} cached, eager trunk"]["median_ms"] / by_name[f"{p} cached"]["median_ms"]
-        for p in ("30M", "100M")
-        if f"{p} cached, eager trunk" in by_name
-    }
+    packing_gains = _peer_ratios(by_name, "eager trunk")
+    transformer_gains = _peer_ratios(by_name, "eager transformer")
     more_threads = f"lowdim cached, {args.threads} threads"
     thread_gain = (
         by_name[more_threads]["median_ms"] / by_name["lowdim cached"]["median_ms"]
@@ -225,6 +250,7 @@ def main() -> int:
         "rows": rows,
         "naive_over_cached": ratios,
         "eager_trunk_over_packed": packing_gains,
+        "eager_transformer_over_packed": transformer_gains,
         "lowdim_threads_over_rollout_threads": thread_gain,
         "tamp_expert_per_action_ms": expert["median_ms"],
         "paper_gpu_ms": PAPER_GPU_MS,
@@ -256,6 +282,11 @@ def main() -> int:
             "Eager trunk / packed trunk (BatchNorm folded, oneDNN pre-packed weights): "
             + ", ".join(f"{p} {r:.2f}x" for p, r in packing_gains.items())
             + "."
+        )
+    if transformer_gains:
+        lines.append(
+            "Eager transformer / packed transformer (newest position only, MKL pre-packed "
+            "weights): " + ", ".join(f"{p} {r:.2f}x" for p, r in transformer_gains.items()) + "."
         )
     if thread_gain is not None:
         lines.append(

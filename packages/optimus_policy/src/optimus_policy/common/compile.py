@@ -21,4 +21,4 @@ def compile_rollouts(policy) -> None:
     inductor.freezing = True
     policy.eval()
     transformer.tokens = torch.compile(transformer.tokens, dynamic=False)
-    transformer.encode = torch.compile(transformer.encode, dynamic=False)
+    transformer.last_output = torch.compile(transformer.last_output, dynamic=False)

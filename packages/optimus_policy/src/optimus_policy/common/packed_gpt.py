@@ -1,0 +1,119 @@
+"""A CPU inference plan for the GPT at rollouts: the newest position only, linears pre-packed.
+
+A rollout step needs the transformer's output at the newest position only. In a causal
+stack that output reads every position's keys and values at every layer, so all layers
+but the last run in full; the last layer runs its query, output projection and MLP on
+the newest position alone, which skips 12% of a 6-layer stack's products.
+
+At batch size one the products are small (8 rows by 256 columns), and PyTorch's eager
+``F.linear`` re-packs the weight matrix into the GEMM kernel's layout inside every call.
+This plan packs each weight once, for the row count it will see, into MKL's layout
+(``mkl::_mkl_reorder_linear_weight``) and multiplies with ``mkl::_mkl_linear``: what
+Inductor's weight freezing emits for a float32 linear with a static batch, without the
+compile. PyTorch has no public eager API for it; :func:`mkl_packing_supported` says
+whether this build has the operators, and without them the plan still skips the last
+layer's other positions, with the eager product. Outputs match the eager stack to float32
+rounding.
+
+The plan is only for acting (:func:`~optimus_policy.common.inference_plan.plan_applies`);
+:class:`PackedGPT` rebuilds it whenever a weight changes. ``benchmarks/policy_latency.py``
+times rollouts with and without it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from optimus_policy.common.gpt import GPT, Block
+from optimus_policy.common.inference_plan import PlanCache
+
+LinearFn = Callable[[torch.Tensor], torch.Tensor]
+
+
+def mkl_packing_supported() -> bool:
+    """Whether this PyTorch build has the MKL pre-packed linear operators."""
+    if not torch.backends.mkl.is_available():
+        return False
+    try:
+        torch.ops.mkl._mkl_linear  # noqa: B018
+        torch.ops.mkl._mkl_reorder_linear_weight  # noqa: B018
+    except (AttributeError, RuntimeError):
+        return False
+    return True
+
+
+def _packed_linear(linear: nn.Linear, rows: int, pack: bool) -> LinearFn:
+    """``linear`` for ``(rows, in)`` inputs, its weight pre-packed for that row count."""
+    weight = linear.weight.detach()
+    bias = None if linear.bias is None else linear.bias.detach()
+    if not pack:
+        return lambda x: F.linear(x, weight, bias)
+    packed = torch.ops.mkl._mkl_reorder_linear_weight(weight, rows)
+    return lambda x: torch.ops.mkl._mkl_linear(x, packed, weight, bias, rows)
+
+
+def _layer_norm(norm: nn.LayerNorm, x: torch.Tensor) -> torch.Tensor:
+    return F.layer_norm(x, norm.normalized_shape, norm.weight, norm.bias, norm.eps)
+
+
+class _BlockPlan:
+    """One pre-LN block on ``(B, T, D)`` tokens; the last block returns position T only."""
+
+    def __init__(self, block: Block, batch: int, length: int, last: bool, pack: bool) -> None:
+        self.block = block
+        self.heads = block.attention.heads
+        self.last = last
+        rows = batch if last else batch * length
+        self.qkv = _packed_linear(block.attention.qkv, batch * length, pack)
+        self.out = _packed_linear(block.attention.out, rows, pack)
+        self.expand = _packed_linear(block.mlp[0], rows, pack)
+        self.contract = _packed_linear(block.mlp[2], rows, pack)
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        batch, length, dim = x.shape
+        block = self.block
+        h = _layer_norm(block.norm_attention, x).reshape(batch * length, dim)
+        qkv = self.qkv(h).view(batch, length, 3, self.heads, dim // self.heads)
+        q, k, v = (part.transpose(1, 2) for part in qkv.unbind(2))  # (B, heads, T, d)
+        if self.last:
+            # The newest query sees every position: no mask.
+            y = F.scaled_dot_product_attention(q[:, :, -1:], k, v)
+            x = x[:, -1]
+        else:
+            y = F.scaled_dot_product_attention(q, k, v, is_causal=True)
+            x = x.reshape(batch * length, dim)
+        x = x + self.out(y.transpose(1, 2).reshape(x.shape))
+        x = x + self.contract(F.gelu(self.expand(_layer_norm(block.norm_mlp, x))))
+        return x if self.last else x.view(batch, length, dim)
+
+
+class _GPTPlan:
+    def __init__(self, gpt: GPT, batch: int, length: int, pack: bool) -> None:
+        count = len(gpt.blocks)
+        self.blocks = [
+            _BlockPlan(block, batch, length, i == count - 1, pack)
+            for i, block in enumerate(gpt.blocks)
+        ]
+        self.norm = gpt.norm
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        for block in self.blocks:
+            x = block(x)
+        return _layer_norm(self.norm, x)
+
+
+class PackedGPT(PlanCache[_GPTPlan]):
+    """``gpt(x)[:, -1]`` for ``(B, T, D)`` tokens, through a plan per ``(B, T)``."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.pack = mkl_packing_supported()
+
+    def __call__(self, gpt: GPT, x: torch.Tensor) -> torch.Tensor:
+        batch, length, _ = x.shape
+        plan = self.plan(gpt, (batch, length), lambda: _GPTPlan(gpt, batch, length, self.pack))
+        return plan(x.contiguous())

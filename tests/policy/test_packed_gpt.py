@@ -1,0 +1,151 @@
+"""The CPU inference plan of the transformer (common/packed_gpt).
+
+Its newest-position output must equal the eager stack's, it must run only where it is
+valid (eval, no gradients), and it must never act with stale weights.
+"""
+
+from __future__ import annotations
+
+import copy
+import pickle
+
+import pytest
+import torch
+from torch import nn
+
+from optimus_policy.common.gpt import GPT
+from optimus_policy.common.packed_gpt import PackedGPT, mkl_packing_supported
+
+from .conftest import lowdim_rollout_policy
+
+PACKINGS = [
+    pytest.param(True, marks=pytest.mark.skipif(not mkl_packing_supported(), reason="no MKL")),
+    False,
+]
+
+
+def _gpt(dim: int = 64, layers: int = 3, heads: int = 4, seed: int = 0) -> GPT:
+    """A GPT whose weights are large enough for attention to be far from uniform."""
+    torch.manual_seed(seed)
+    gpt = GPT(dim, layers, heads)
+    with torch.no_grad():
+        for parameter in gpt.parameters():
+            parameter.normal_(0.0, 0.2 if parameter.dim() > 1 else 0.1)
+    return gpt.eval()
+
+
+def _eager_last(gpt: GPT, x: torch.Tensor) -> torch.Tensor:
+    with torch.no_grad():
+        return gpt(x)[:, -1]
+
+
+@pytest.mark.parametrize("pack", PACKINGS)
+@pytest.mark.parametrize("shape", [(1, 8, 64), (2, 8, 64), (3, 5, 64), (1, 1, 64)])
+def test_the_newest_output_matches_the_eager_stack(shape, pack):
+    gpt = _gpt()
+    packed = PackedGPT()
+    packed.pack = pack
+    x = torch.randn(*shape, generator=torch.Generator().manual_seed(1))
+    with torch.inference_mode():
+        got = packed(gpt, x)
+    assert got.shape == (shape[0], shape[2])
+    torch.testing.assert_close(got, _eager_last(gpt, x), atol=1e-5, rtol=1e-4)
+
+
+def test_each_batch_and_length_gets_its_own_plan():
+    gpt, packed = _gpt(), PackedGPT()
+    with torch.inference_mode():
+        for shape in [(1, 8, 64), (1, 3, 64), (1, 8, 64)]:
+            packed(gpt, torch.randn(*shape))
+    assert set(packed._plans) == {(1, 8), (1, 3)}
+
+
+def test_weights_changed_in_place_reassigned_or_loaded_are_repacked():
+    gpt, packed = _gpt(), PackedGPT()
+    x = torch.randn(1, 8, 64)
+    changes = [
+        lambda: gpt.blocks[1].mlp[0].weight.mul_(-1.5),
+        lambda: setattr(gpt.blocks[2].attention.qkv, "weight", nn.Parameter(torch.randn(192, 64))),
+        lambda: gpt.blocks[0].norm_attention.bias.add_(0.3),
+        lambda: gpt.load_state_dict(_gpt(seed=1).state_dict()),
+    ]
+    for change in changes:
+        with torch.inference_mode():
+            before = packed(gpt, x)
+        with torch.no_grad():
+            change()
+        with torch.inference_mode():
+            after = packed(gpt, x)
+        assert not torch.allclose(before, after)
+        torch.testing.assert_close(after, _eager_last(gpt, x), atol=1e-5, rtol=1e-4)
+
+
+def test_copies_and_pickles_start_empty_and_match():
+    gpt, packed = _gpt(), PackedGPT()
+    x = torch.randn(1, 8, 64)
+    with torch.inference_mode():
+        expected = packed(gpt, x)
+    for clone in (copy.deepcopy(packed), pickle.loads(pickle.dumps(packed))):
+        assert not clone._plans
+        with torch.inference_mode():
+            torch.testing.assert_close(clone(gpt, x), expected)
+
+
+def test_the_policy_acts_through_the_plan_only_in_eval_without_gradients():
+    policy, frame = lowdim_rollout_policy("optimus_transformer_gmm")
+    transformer = policy.transformer
+    tokens = torch.randn(1, 8, transformer.token.out_features)
+    policy.train()
+    with torch.no_grad():
+        transformer.last_output(tokens)
+    assert not transformer.packed_gpt._plans
+    policy.eval()
+    output = transformer.last_output(tokens)  # gradients on: the eager stack, which has one
+    assert output.requires_grad and not transformer.packed_gpt._plans
+    policy.select_action(frame)
+    assert transformer.packed_gpt._plans
+    policy.train()
+    assert not transformer.packed_gpt._plans  # a mode switch drops the plans
+
+
+@pytest.mark.parametrize("kind", ["optimus_transformer_gmm", "optimus_bet"])
+def test_rollouts_with_and_without_the_plan_act_alike(kind):
+    policy, frame = lowdim_rollout_policy(kind)
+    eager = copy.deepcopy(policy)
+    eager.transformer.packed_gpt = None
+    generator = torch.Generator().manual_seed(1)
+    frames = [
+        {k: torch.rand(v.shape, generator=generator) for k, v in frame.items()} for _ in range(10)
+    ]
+    for model in (policy, eager):
+        model.reset()
+    for frame in frames:
+        torch.manual_seed(5)
+        expected = eager.select_action(frame)
+        torch.manual_seed(5)
+        torch.testing.assert_close(policy.select_action(frame), expected, atol=2e-5, rtol=0)
+    assert policy.transformer.packed_gpt._plans
+
+
+def test_a_policy_with_an_ema_acts_with_the_averages():
+    """The EMA swaps parameter storages at every mode switch: the plan must follow."""
+    policy, _ = lowdim_rollout_policy("optimus_transformer_gmm", ema_decay=0.5)
+    transformer = policy.transformer
+    tokens = torch.randn(1, 8, transformer.token.out_features)
+    for _ in range(2):  # the second round must not act with the first round's plan
+        policy.train()
+        with torch.no_grad():  # move the weights away from the average, then fold in
+            for parameter in policy.parameters():
+                parameter.add_(0.01)
+        policy.update()
+        policy.eval()
+        with torch.inference_mode():
+            packed = transformer.last_output(tokens)
+            eager = transformer.encode(tokens)[:, -1]
+        torch.testing.assert_close(packed, eager, atol=1e-5, rtol=1e-4)
+
+
+def test_the_plan_can_be_turned_off():
+    policy, frame = lowdim_rollout_policy("optimus_transformer_gmm", pack_cpu_transformer=False)
+    assert policy.transformer.packed_gpt is None
+    policy.select_action(frame)
