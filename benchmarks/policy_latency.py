@@ -285,8 +285,10 @@ def main() -> int:
         )
     if transformer_gains:
         lines.append(
-            "Eager transformer / packed transformer (newest position only, MKL pre-packed "
-            "weights): " + ", ".join(f"{p} {r:.2f}x" for p, r in transformer_gains.items()) + "."
+            "Eager transformer / packed transformer (newest position only in the last "
+            "layer; MKL pre-packed weights on one thread): "
+            + ", ".join(f"{p} {r:.2f}x" for p, r in transformer_gains.items())
+            + "."
         )
     if thread_gain is not None:
         lines.append(

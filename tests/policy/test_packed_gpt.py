@@ -39,9 +39,11 @@ def _eager_last(gpt: GPT, x: torch.Tensor) -> torch.Tensor:
         return gpt(x)[:, -1]
 
 
+@pytest.mark.parametrize("threads", [1, 2])  # MKL packs the products on one thread only
 @pytest.mark.parametrize("pack", PACKINGS)
 @pytest.mark.parametrize("shape", [(1, 8, 64), (2, 8, 64), (3, 5, 64), (1, 1, 64)])
-def test_the_newest_output_matches_the_eager_stack(shape, pack):
+def test_the_newest_output_matches_the_eager_stack(shape, pack, threads):
+    torch.set_num_threads(threads)
     gpt = _gpt()
     packed = PackedGPT()
     packed.pack = pack
@@ -52,12 +54,13 @@ def test_the_newest_output_matches_the_eager_stack(shape, pack):
     torch.testing.assert_close(got, _eager_last(gpt, x), atol=1e-5, rtol=1e-4)
 
 
-def test_each_batch_and_length_gets_its_own_plan():
+def test_each_batch_length_and_thread_count_gets_its_own_plan():
     gpt, packed = _gpt(), PackedGPT()
     with torch.inference_mode():
-        for shape in [(1, 8, 64), (1, 3, 64), (1, 8, 64)]:
+        for shape, threads in [((1, 8, 64), 2), ((1, 3, 64), 2), ((1, 8, 64), 1), ((1, 8, 64), 2)]:
+            torch.set_num_threads(threads)
             packed(gpt, torch.randn(*shape))
-    assert set(packed._plans) == {(1, 8), (1, 3)}
+    assert set(packed._plans) == {(1, 8, 2), (1, 3, 2), (1, 8, 1)}
 
 
 def test_weights_changed_in_place_reassigned_or_loaded_are_repacked():
@@ -108,8 +111,10 @@ def test_the_policy_acts_through_the_plan_only_in_eval_without_gradients():
     assert not transformer.packed_gpt._plans  # a mode switch drops the plans
 
 
+@pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("kind", ["optimus_transformer_gmm", "optimus_bet"])
-def test_rollouts_with_and_without_the_plan_act_alike(kind):
+def test_rollouts_with_and_without_the_plan_act_alike(kind, threads):
+    torch.set_num_threads(threads)
     policy, frame = lowdim_rollout_policy(kind)
     eager = copy.deepcopy(policy)
     eager.transformer.packed_gpt = None

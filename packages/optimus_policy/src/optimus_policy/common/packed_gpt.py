@@ -7,13 +7,16 @@ the newest position alone, which skips 12% of a 6-layer stack's products.
 
 At batch size one the products are small (8 rows by 256 columns), and PyTorch's eager
 ``F.linear`` re-packs the weight matrix into the GEMM kernel's layout inside every call.
-This plan packs each weight once, for the row count it will see, into MKL's layout
-(``mkl::_mkl_reorder_linear_weight``) and multiplies with ``mkl::_mkl_linear``: what
-Inductor's weight freezing emits for a float32 linear with a static batch, without the
-compile. PyTorch has no public eager API for it; :func:`mkl_packing_supported` says
-whether this build has the operators, and without them the plan still skips the last
-layer's other positions, with the eager product. Outputs match the eager stack to float32
-rounding.
+On one CPU thread the plan instead packs each multi-row product's weight once, for its
+row count, into MKL's layout (``mkl::_mkl_reorder_linear_weight``) and multiplies with
+``mkl::_mkl_linear``: what Inductor's weight freezing emits for a float32 linear with a
+static batch, without the compile. That is where it pays: in a probe on the 2-core AMD
+EPYC (weights streamed from memory, as in a rollout) it ran the 8-row products of the
+256-wide stack 1.0-1.5x faster on one thread, but 0.9-1.0x on two threads, and the
+one-row products of the last layer at 0.3-1.6x. So single-row products, and every product
+on more threads, stay eager; the plan is keyed by the thread count. PyTorch has no public
+eager API for the packed operators; :func:`mkl_packing_supported` says whether this build
+has them. Outputs match the eager stack to float32 rounding.
 
 The plan is only for acting (:func:`~optimus_policy.common.inference_plan.plan_applies`);
 :class:`PackedGPT` rebuilds it whenever a weight changes. ``benchmarks/policy_latency.py``
@@ -47,10 +50,11 @@ def mkl_packing_supported() -> bool:
 
 
 def _packed_linear(linear: nn.Linear, rows: int, pack: bool) -> LinearFn:
-    """``linear`` for ``(rows, in)`` inputs, its weight pre-packed for that row count."""
+    """``linear`` for ``(rows, in)`` inputs; with ``pack``, multi-row products run on a
+    weight pre-packed for that row count."""
     weight = linear.weight.detach()
     bias = None if linear.bias is None else linear.bias.detach()
-    if not pack:
+    if not pack or rows == 1:
         return lambda x: F.linear(x, weight, bias)
     packed = torch.ops.mkl._mkl_reorder_linear_weight(weight, rows)
     return lambda x: torch.ops.mkl._mkl_linear(x, packed, weight, bias, rows)
@@ -107,7 +111,8 @@ class _GPTPlan:
 
 
 class PackedGPT(PlanCache[_GPTPlan]):
-    """``gpt(x)[:, -1]`` for ``(B, T, D)`` tokens, through a plan per ``(B, T)``."""
+    """``gpt(x)[:, -1]`` for ``(B, T, D)`` tokens, through a plan per ``(B, T)`` and
+    CPU thread count. ``pack`` = False keeps every product eager (for comparisons)."""
 
     def __init__(self) -> None:
         super().__init__()
@@ -115,5 +120,7 @@ class PackedGPT(PlanCache[_GPTPlan]):
 
     def __call__(self, gpt: GPT, x: torch.Tensor) -> torch.Tensor:
         batch, length, _ = x.shape
-        plan = self.plan(gpt, (batch, length), lambda: _GPTPlan(gpt, batch, length, self.pack))
+        threads = torch.get_num_threads()
+        pack = self.pack and threads == 1
+        plan = self.plan(gpt, (batch, length, threads), lambda: _GPTPlan(gpt, batch, length, pack))
         return plan(x.contiguous())
