@@ -88,8 +88,9 @@ class OptimusPolicyConfig(PreTrainedConfig):
     # pre-packed for oneDNN (common/packed_trunk): the same outputs, faster. Training and
     # other devices always use the eager trunk.
     pack_cpu_encoders: bool = True
-    # Acting on a CPU, the transformer computes the newest position's output only, with
-    # its linear weights pre-packed for MKL (common/packed_gpt): the same outputs, faster.
+    # Acting on a CPU, the transformer computes the newest position's output only, and on
+    # one thread its products run on weights pre-packed for MKL (common/packed_gpt): the
+    # same outputs, faster.
     pack_cpu_transformer: bool = True
     # "bfloat16" / "float16" / "float32"; None picks bfloat16 on CUDA, float32 elsewhere.
     dtype: str | None = None

@@ -3,7 +3,7 @@
 A rollout step needs the transformer's output at the newest position only. In a causal
 stack that output reads every position's keys and values at every layer, so all layers
 but the last run in full; the last layer runs its query, output projection and MLP on
-the newest position alone, which skips 12% of a 6-layer stack's products.
+the newest position alone, which skips 11% of a 6-layer stack's products.
 
 At batch size one the products are small (8 rows by 256 columns), and PyTorch's eager
 ``F.linear`` re-packs the weight matrix into the GEMM kernel's layout inside every call.
