@@ -94,6 +94,31 @@ def lowdim_rollout_policy(kind: str, **overrides):
     return policy, frame
 
 
+def assert_same_rollout(reference, policy, frames, seed: int, **tolerance) -> None:
+    """``policy`` acts as ``reference`` does, step by step, from a reset on ``frames``.
+
+    Both sample with the global generator reseeded to ``seed`` before each step.
+    """
+    for model in (reference, policy):
+        model.reset()
+    for frame in frames:
+        torch.manual_seed(seed)
+        expected = reference.select_action(frame)
+        torch.manual_seed(seed)
+        torch.testing.assert_close(policy.select_action(frame), expected, **tolerance)
+
+
+def fold_drifted_weights(policy) -> None:
+    """One round for a policy with an EMA: move every training weight off the average,
+    fold the moved weights in, and switch to eval mode, which swaps the averages in."""
+    policy.train()
+    with torch.no_grad():
+        for parameter in policy.parameters():
+            parameter.add_(0.01)
+    policy.update()
+    policy.eval()
+
+
 @pytest.fixture(autouse=True)
 def _two_threads():
     torch.set_num_threads(2)

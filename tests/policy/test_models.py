@@ -6,7 +6,13 @@ from torch import distributions as D
 
 from optimus_policy.common.gmm import GMMParams, gmm_log_prob, gmm_sample
 
-from .conftest import POLICIES, make_policy, random_gmm_params, training_batch
+from .conftest import (
+    POLICIES,
+    assert_same_rollout,
+    make_policy,
+    random_gmm_params,
+    training_batch,
+)
 
 
 @pytest.mark.parametrize(
@@ -121,10 +127,4 @@ def test_save_and_load_give_identical_actions(kind, preset, tmp_path):
         }
         for s in range(4)
     ]
-    for model in (policy, loaded):
-        model.reset()
-    for frame in frames:
-        torch.manual_seed(3)
-        expected = policy.select_action(frame)
-        torch.manual_seed(3)
-        torch.testing.assert_close(loaded.select_action(frame), expected)
+    assert_same_rollout(policy, loaded, frames, seed=3)

@@ -16,7 +16,7 @@ from torch import nn
 from optimus_policy.common.gpt import GPT
 from optimus_policy.common.packed_gpt import PackedGPT, mkl_packing_supported
 
-from .conftest import lowdim_rollout_policy
+from .conftest import assert_same_rollout, fold_drifted_weights, lowdim_rollout_policy
 
 PACKINGS = [
     pytest.param(True, marks=pytest.mark.skipif(not mkl_packing_supported(), reason="no MKL")),
@@ -122,13 +122,7 @@ def test_rollouts_with_and_without_the_plan_act_alike(kind, threads):
     frames = [
         {k: torch.rand(v.shape, generator=generator) for k, v in frame.items()} for _ in range(10)
     ]
-    for model in (policy, eager):
-        model.reset()
-    for frame in frames:
-        torch.manual_seed(5)
-        expected = eager.select_action(frame)
-        torch.manual_seed(5)
-        torch.testing.assert_close(policy.select_action(frame), expected, atol=2e-5, rtol=0)
+    assert_same_rollout(eager, policy, frames, seed=5, atol=2e-5, rtol=0)
     assert policy.transformer.packed_gpt._plans
 
 
@@ -138,12 +132,7 @@ def test_a_policy_with_an_ema_acts_with_the_averages():
     transformer = policy.transformer
     tokens = torch.randn(1, 8, transformer.token.out_features)
     for _ in range(2):  # the second round must not act with the first round's plan
-        policy.train()
-        with torch.no_grad():  # move the weights away from the average, then fold in
-            for parameter in policy.parameters():
-                parameter.add_(0.01)
-        policy.update()
-        policy.eval()
+        fold_drifted_weights(policy)
         with torch.inference_mode():
             packed = transformer.last_output(tokens)
             eager = transformer.encode(tokens)[:, -1]

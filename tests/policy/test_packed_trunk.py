@@ -16,6 +16,8 @@ from torch import nn
 from optimus_policy.common.packed_trunk import PackedTrunk, packing_supported
 from optimus_policy.common.vision import VisualEncoder
 
+from .conftest import fold_drifted_weights
+
 pytestmark = pytest.mark.skipif(not packing_supported(), reason="PyTorch built without oneDNN")
 
 
@@ -158,12 +160,7 @@ def test_a_policy_with_an_ema_packs_the_averages():
     # The whole policy's actions are a blunt probe here: at initialisation the spatial
     # softmax saturates, so compare the trunk's features, packed and eager.
     for _ in range(2):  # the second round must not act with the first round's plan
-        policy.train()
-        with torch.no_grad():  # move the weights away from the average, then fold in
-            for parameter in policy.parameters():
-                parameter.add_(0.01)
-        policy.update()
-        policy.eval()
+        fold_drifted_weights(policy)
         with torch.inference_mode():
             packed = encoder.packed_trunk(encoder.trunk, images)
             eager = encoder.trunk(images)
