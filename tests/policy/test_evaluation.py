@@ -30,8 +30,10 @@ def test_validation_problems_restore_their_episodes(tamp_dataset):
         validation_problems(tamp_dataset, 5)
 
 
-def test_train_then_evaluate_with_the_expert(tamp_dataset, tmp_path):
-    run = tmp_path / "run"
+@pytest.fixture(scope="module")
+def trained_run(tamp_dataset, tmp_path_factory):
+    """A lowdim Transformer-GMM trained for two steps: it rolls out, and mostly fails."""
+    run = tmp_path_factory.mktemp("train") / "run"
     code = train_main(
         [
             "--dataset",
@@ -47,6 +49,11 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, tmp_path):
         ]
     )
     assert code == 0
+    return run
+
+
+def test_train_then_evaluate_with_the_expert(tamp_dataset, trained_run, tmp_path):
+    run = trained_run
     out = tmp_path / "eval"
     assert (
         eval_main(
@@ -90,6 +97,24 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, tmp_path):
     assert report["gripper_vote"] is True and report["most_likely_mode"] is True
     name = "optimus_transformer_gmm (lowdim, gripper vote, most likely mode)"
     assert report["summaries"][0]["name"] == name
+
+
+def test_worker_processes_give_the_same_results(tamp_dataset, trained_run, tmp_path):
+    common = ["--policy", str(trained_run), "--dataset", str(tamp_dataset), "--episodes", "1"]
+    reports = {}
+    for workers in (1, 2):
+        out = tmp_path / f"workers{workers}"
+        argv = [*common, "--seeds", "2", "--expert", "--workers", str(workers), "--out", str(out)]
+        assert eval_main(argv) == 0
+        reports[workers] = json.loads((out / "eval.json").read_text())
+    one, two = reports[1], reports[2]
+    assert one["workers"] == 1 and two["workers"] == 2
+    assert two["episode_results"] == one["episode_results"]
+    for single, spread in zip(one["summaries"], two["summaries"], strict=True):
+        assert spread["success_per_seed"] == single["success_per_seed"]
+        assert spread["failures"] == single["failures"]
+    with pytest.raises(ValueError, match="--workers must be at least 1"):
+        eval_main([*common, "--workers", "0", "--out", str(tmp_path / "none")])
 
 
 def test_the_interval_over_seeds_needs_two_seeds():

@@ -15,7 +15,8 @@ mode instead of a sampled one (``most_likely_mode``). Without either the protoco
 paper's. A policy without cameras acts on one CPU thread (evaluation/threads). A policy
 trained with ``ema_decay`` acts with its weights' moving average (common/ema);
 ``--no-ema`` acts with its training weights instead, to compare the two on one
-checkpoint. Needs ``optimus-policy[sim]``.
+checkpoint. ``--workers N`` spreads the episodes over N processes, with the same results
+(evaluation/workers). Needs ``optimus-policy[sim]``.
 """
 
 from __future__ import annotations
@@ -26,13 +27,18 @@ import os
 from dataclasses import asdict
 from pathlib import Path
 
-from tqdm import tqdm
-
 from optimus_policy.evaluation.compatibility import check_policy_fits_env
 from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
 from optimus_policy.evaluation.report import Summary, markdown, summarise
-from optimus_policy.evaluation.rollout import EpisodeResult, run_expert_episode, run_policy_episode
+from optimus_policy.evaluation.rollout import EpisodeResult
 from optimus_policy.evaluation.threads import rollout_threads
+from optimus_policy.evaluation.workers import (
+    ExpertRunnerSpec,
+    PolicyRunner,
+    PolicyRunnerSpec,
+    RolloutJob,
+    run_jobs,
+)
 
 
 def resolve_checkpoint(path: Path) -> Path:
@@ -84,7 +90,7 @@ def load_policy(
     return policy, preprocessor, postprocessor, config
 
 
-def _make_env(env_id: str, kwargs: dict, videos: bool):
+def make_env(env_id: str, kwargs: dict, videos: bool):
     try:
         import optimus_envs
     except ImportError as error:
@@ -110,6 +116,8 @@ def _write_videos(results: list[EpisodeResult], directory: Path, name: str) -> l
 
 
 def evaluate(args: argparse.Namespace) -> dict:
+    if args.workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {args.workers}.")
     env_id, env_kwargs = dataset_env_kwargs(args.dataset)
     if args.env is not None and args.env != env_id:
         raise ValueError(f"{args.dataset} was generated in {env_id}, not {args.env}.")
@@ -124,32 +132,33 @@ def evaluate(args: argparse.Namespace) -> dict:
         "videos": [],
     }
     summaries: list[Summary] = []
+    jobs = [
+        RolloutJob(problem.episode_index, seed, problem.sim_state, args.videos and seed == seeds[0])
+        for seed in seeds
+        for problem in problems
+    ]
+    report["workers"] = args.workers
     if args.policy is not None:
         policy, preprocessor, postprocessor, config = load_policy(
             args.policy, args.device, args.gripper_vote, args.most_likely_mode, args.no_ema
         )
-        env = _make_env(env_id, env_kwargs, args.videos)
+        env = make_env(env_id, env_kwargs, args.videos)
         check_policy_fits_env(config.input_features, env.observation_space, env_id)
-        results = []
+        spec = PolicyRunnerSpec(
+            args.policy,
+            args.device,
+            args.gripper_vote,
+            args.most_likely_mode,
+            args.no_ema,
+            env_id,
+            env_kwargs,
+            args.videos,
+        )
+        local = PolicyRunner(policy, preprocessor, postprocessor, env)
         with rollout_threads(config.device, bool(config.camera_keys)) as threads:
-            for seed in seeds:
-                for problem in tqdm(
-                    problems, desc=f"policy seed {seed}", unit="episode", total=len(problems)
-                ):
-                    record = args.videos and seed == seeds[0]
-                    results.append(
-                        run_policy_episode(
-                            env,
-                            policy,
-                            preprocessor,
-                            postprocessor,
-                            problem.sim_state,
-                            seed,
-                            problem.episode_index,
-                            record,
-                        )
-                    )
-                report["videos"] += _write_videos(results, args.out / "videos", config.type)
+            threads = max(1, threads // args.workers)
+            results = run_jobs(spec, jobs, args.workers, threads, "policy", local)
+        report["videos"] += _write_videos(results, args.out / "videos", config.type)
         env.close()
         report["torch_threads"] = threads
         variant = ", all steps" if getattr(config, "supervise_all_steps", False) else ""
@@ -177,22 +186,12 @@ def evaluate(args: argparse.Namespace) -> dict:
             for r in results
         ]
     if args.expert:
-        from optimus_tamp.execution.expert import TampExpert
-
         state_kwargs = dict(env_kwargs, obs_type="state")
         state_kwargs.pop("camera_names", None)
         state_kwargs.pop("image_size", None)
-        expert = TampExpert(_make_env(env_id, state_kwargs, args.videos))
-        results = []
-        for seed in seeds:
-            for problem in tqdm(problems, desc=f"TAMP expert seed {seed}", unit="episode"):
-                record = args.videos and seed == seeds[0]
-                results.append(
-                    run_expert_episode(
-                        expert, problem.sim_state, seed, problem.episode_index, record
-                    )
-                )
-            report["videos"] += _write_videos(results, args.out / "videos", "tamp_expert")
+        spec = ExpertRunnerSpec(env_id, state_kwargs, args.videos)
+        results = run_jobs(spec, jobs, args.workers, 1, "TAMP expert")
+        report["videos"] += _write_videos(results, args.out / "videos", "tamp_expert")
         summaries.append(summarise("TAMP expert", results))
     report["summaries"] = [asdict(s) for s in summaries]
     report["table"] = markdown(summaries)
@@ -229,6 +228,12 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     )
     parser.add_argument("--videos", action="store_true", help="mp4 of every first-seed episode")
     parser.add_argument("--device", default=None)
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="processes to spread the episodes over (same results; quote latency from 1)",
+    )
     parser.add_argument("--out", type=Path, default=Path("outputs/eval"))
     return parser
 
