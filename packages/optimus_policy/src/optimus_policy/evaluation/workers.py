@@ -21,12 +21,20 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
+import numpy as np
 import torch
 from tqdm import tqdm
 
 from optimus_policy.evaluation.rollout import EpisodeResult, run_expert_episode, run_policy_episode
+
+if TYPE_CHECKING:
+    import gymnasium as gym
+    from lerobot.policies.pretrained import PreTrainedPolicy
+    from lerobot.processor import PolicyProcessorPipeline
+
+    from optimus_tamp.execution.expert import TampExpert
 
 
 @dataclass(frozen=True)
@@ -35,7 +43,7 @@ class RolloutJob:
 
     episode_index: int
     seed: int
-    sim_state: object
+    sim_state: np.ndarray
     record_video: bool
 
 
@@ -70,10 +78,10 @@ class PolicyRunnerSpec:
 
 @dataclass
 class PolicyRunner:
-    policy: object
-    preprocessor: object
-    postprocessor: object
-    env: object
+    policy: PreTrainedPolicy
+    preprocessor: PolicyProcessorPipeline
+    postprocessor: PolicyProcessorPipeline
+    env: gym.Env
 
     def run(self, job: RolloutJob) -> EpisodeResult:
         return run_policy_episode(
@@ -108,7 +116,7 @@ class ExpertRunnerSpec:
 
 @dataclass
 class ExpertRunner:
-    expert: object
+    expert: TampExpert
 
     def run(self, job: RolloutJob) -> EpisodeResult:
         return run_expert_episode(
