@@ -100,11 +100,13 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, trained_run, tmp_path
 
 
 def test_worker_processes_give_the_same_results(tamp_dataset, trained_run, tmp_path):
+    """The policy only: the expert runs through the same run_jobs, and each pool of
+    spawned workers costs tens of seconds of imports in the suite."""
     common = ["--policy", str(trained_run), "--dataset", str(tamp_dataset), "--episodes", "1"]
     reports = {}
     for workers in (1, 2):
         out = tmp_path / f"workers{workers}"
-        argv = [*common, "--seeds", "2", "--expert", "--workers", str(workers), "--out", str(out)]
+        argv = [*common, "--seeds", "2", "--workers", str(workers), "--out", str(out)]
         assert eval_main(argv) == 0
         reports[workers] = json.loads((out / "eval.json").read_text())
     one, two = reports[1], reports[2]
