@@ -57,9 +57,11 @@ class WeightSnapshot:
     def unchanged(self) -> bool:
         for slots, name, tensor, data_ptr, version in self._slots:
             current = slots.get(name)
-            if current is not tensor or current.data_ptr() != data_ptr:
-                return False
-            if current._version != version:
+            if (
+                current is not tensor
+                or current.data_ptr() != data_ptr
+                or current._version != version
+            ):
                 return False
         return True
 

@@ -143,7 +143,7 @@ def run_jobs(
     if workers < 1:
         raise ValueError(f"--workers must be at least 1, got {workers}.")
     if workers == 1 or len(jobs) <= 1:
-        runner = local or spec.build()
+        runner = local if local is not None else spec.build()
         results = [runner.run(job) for job in tqdm(jobs, desc=desc, unit="episode")]
         if local is None:
             runner.close()
