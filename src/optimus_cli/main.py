@@ -52,6 +52,12 @@ def _average(args: argparse.Namespace) -> int:
     return run(args)
 
 
+def _select(args: argparse.Namespace) -> int:
+    from optimus_policy.selection import run
+
+    return run(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="optimus", description="Optimus command line.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -94,6 +100,14 @@ def build_parser() -> argparse.ArgumentParser:
     average = commands.add_parser("average", help="Average the weights of a run's checkpoints.")
     build_average_parser(average)
     average.set_defaults(handler=_average)
+
+    from optimus_policy.selection import build_parser as build_select_parser
+
+    select = commands.add_parser(
+        "select", help="Pick a run's checkpoint by rollouts on validation problems of its own."
+    )
+    build_select_parser(select)
+    select.set_defaults(handler=_select)
     return parser
 
 

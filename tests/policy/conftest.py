@@ -122,3 +122,31 @@ def fold_drifted_weights(policy) -> None:
 @pytest.fixture(autouse=True)
 def _two_threads():
     torch.set_num_threads(2)
+
+
+@pytest.fixture(scope="session")
+def tamp_dataset(tmp_path_factory):
+    """Three TAMP demos of Stack, state only; two are validation episodes, so one can be
+    evaluated on and the other selected on (test_selection)."""
+    from optimus_tamp.datagen.config import DatagenConfig
+    from optimus_tamp.datagen.generate import generate
+
+    out = tmp_path_factory.mktemp("tamp") / "stack"
+    config = DatagenConfig(
+        "Optimus/Stack-v0", num_demos=3, out=out, seed=5, camera_names=(), validation_fraction=0.5
+    )
+    generate(config)
+    return out
+
+
+@pytest.fixture(scope="session")
+def trained_run(tamp_dataset, tmp_path_factory):
+    """A lowdim Transformer-GMM with a weight EMA, trained for two steps and saved after
+    each: it rolls out, mostly fails, and its run offers four checkpoints to select from."""
+    from optimus_policy.train import main as train_main
+
+    run = tmp_path_factory.mktemp("train") / "run"
+    argv = ["--dataset", str(tamp_dataset), "--preset", "lowdim", "--steps", "2"]
+    argv += ["--save-freq", "1", "--num-workers", "0", "--out", str(run)]
+    assert train_main([*argv, "--", "--policy.ema_decay=0.9"]) == 0
+    return run

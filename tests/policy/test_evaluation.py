@@ -1,4 +1,5 @@
-"""``optimus-eval`` end to end: a tiny TAMP dataset, a briefly trained policy, held-out problems."""
+"""``optimus-eval`` end to end: a tiny TAMP dataset, a briefly trained policy, held-out problems
+(the ``tamp_dataset`` and ``trained_run`` fixtures of conftest)."""
 
 import json
 
@@ -9,16 +10,6 @@ import torch
 from optimus_policy.evaluation.cli import main as eval_main
 from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
 from optimus_policy.evaluation.threads import rollout_threads, rollout_threads_for
-from optimus_policy.train import main as train_main
-from optimus_tamp.datagen.config import DatagenConfig
-from optimus_tamp.datagen.generate import generate
-
-
-@pytest.fixture(scope="module")
-def tamp_dataset(tmp_path_factory):
-    out = tmp_path_factory.mktemp("tamp") / "stack"
-    generate(DatagenConfig("Optimus/Stack-v0", num_demos=3, out=out, seed=5, camera_names=()))
-    return out
 
 
 def test_validation_problems_restore_their_episodes(tamp_dataset):
@@ -28,28 +19,6 @@ def test_validation_problems_restore_their_episodes(tamp_dataset):
     assert problem.sim_state.dtype == np.float64 and problem.seed is not None
     with pytest.raises(ValueError, match="fewer than"):
         validation_problems(tamp_dataset, 5)
-
-
-@pytest.fixture(scope="module")
-def trained_run(tamp_dataset, tmp_path_factory):
-    """A lowdim Transformer-GMM trained for two steps: it rolls out, and mostly fails."""
-    run = tmp_path_factory.mktemp("train") / "run"
-    code = train_main(
-        [
-            "--dataset",
-            str(tamp_dataset),
-            "--preset",
-            "lowdim",
-            "--steps",
-            "2",
-            "--num-workers",
-            "0",
-            "--out",
-            str(run),
-        ]
-    )
-    assert code == 0
-    return run
 
 
 def test_train_then_evaluate_with_the_expert(tamp_dataset, trained_run, tmp_path):
@@ -95,7 +64,7 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, trained_run, tmp_path
     assert eval_main([*common, "--seeds", "1", *decoding, "--out", str(voted)]) == 0
     report = json.loads((voted / "eval.json").read_text())
     assert report["gripper_vote"] is True and report["most_likely_mode"] is True
-    name = "optimus_transformer_gmm (lowdim, gripper vote, most likely mode)"
+    name = "optimus_transformer_gmm (lowdim, gripper vote, most likely mode, EMA 0.9)"
     assert report["summaries"][0]["name"] == name
 
 

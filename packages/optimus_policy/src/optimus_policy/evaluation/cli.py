@@ -16,7 +16,9 @@ paper's. A policy without cameras acts on one CPU thread (evaluation/threads). A
 trained with ``ema_decay`` acts with its weights' moving average (common/ema);
 ``--no-ema`` acts with its training weights instead, to compare the two on one
 checkpoint. ``--workers N`` spreads the episodes over N processes, with the same results
-(evaluation/workers). Needs ``optimus-policy[sim]``.
+(evaluation/workers). ``--skip N`` starts after the first N validation problems; a
+checkpoint picked by ``optimus-select`` is refused on the problems it was picked on
+(optimus_policy.selection). Needs ``optimus-policy[sim]``.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from optimus_policy.evaluation.workers import (
     RolloutJob,
     run_jobs,
 )
+from optimus_policy.selection import selection_record
 
 
 def resolve_checkpoint(path: Path) -> Path:
@@ -90,6 +93,26 @@ def load_policy(
     return policy, preprocessor, postprocessor, config
 
 
+def check_not_selected_on(checkpoint: Path, dataset: Path, problems: list) -> dict | None:
+    """Refuse to score a checkpoint that ``optimus-select`` picked on any of ``problems``.
+
+    A checkpoint picked as the best on some problems scores high on them by construction,
+    so that score would overstate it. Returns the selection record (None if not selected).
+    """
+    selected = selection_record(checkpoint)
+    if selected is None or Path(selected["dataset"]) != Path(dataset).resolve():
+        return selected
+    reused = sorted({p.episode_index for p in problems} & set(selected["selection_episodes"]))
+    if reused:
+        raise ValueError(
+            f"{checkpoint} was selected on validation episodes {reused} of {dataset}, which "
+            "this evaluation would score it on too, overstating it. Pass --skip past them, "
+            "or select on later episodes (optimus-select --skip, the default leaves the "
+            "first 50 to optimus-eval)."
+        )
+    return selected
+
+
 def make_env(env_id: str, kwargs: dict, videos: bool):
     try:
         import optimus_envs
@@ -121,12 +144,13 @@ def evaluate(args: argparse.Namespace) -> dict:
     env_id, env_kwargs = dataset_env_kwargs(args.dataset)
     if args.env is not None and args.env != env_id:
         raise ValueError(f"{args.dataset} was generated in {env_id}, not {args.env}.")
-    problems = validation_problems(args.dataset, args.episodes)
+    problems = validation_problems(args.dataset, args.episodes, skip=args.skip)
     seeds = list(range(args.seed, args.seed + args.seeds))
     report: dict = {
         "env_id": env_id,
         "dataset": str(args.dataset),
         "episodes": len(problems),
+        "skip": args.skip,
         "seeds": seeds,
         "summaries": [],
         "videos": [],
@@ -139,6 +163,7 @@ def evaluate(args: argparse.Namespace) -> dict:
     ]
     report["workers"] = args.workers
     if args.policy is not None:
+        selected = check_not_selected_on(resolve_checkpoint(args.policy), args.dataset, problems)
         policy, preprocessor, postprocessor, config = load_policy(
             args.policy, args.device, args.gripper_vote, args.most_likely_mode, args.no_ema
         )
@@ -170,8 +195,11 @@ def evaluate(args: argparse.Namespace) -> dict:
         averaged = checkpoint / "averaged_from.json"
         if averaged.is_file():  # written by optimus-average
             variant += f", {len(json.loads(averaged.read_text()))} checkpoints averaged"
+        if selected is not None:
+            variant += f", selected at step {selected['step']}"
         summaries.append(summarise(f"{config.type} ({config.preset}{variant})", results))
         report["policy"] = str(checkpoint)
+        report["selected_from"] = selected
         report["gripper_vote"] = args.gripper_vote
         report["most_likely_mode"] = config.most_likely_mode
         report["ema_decay"] = config.ema_decay if config.act_with_ema else None
@@ -208,6 +236,9 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--dataset", type=Path, required=True, help="the dataset it was trained on")
     parser.add_argument("--env", default=None, help="check the dataset's env id (optional)")
     parser.add_argument("--episodes", type=int, default=50, help="validation problems")
+    parser.add_argument(
+        "--skip", type=int, default=0, help="start after this many validation problems"
+    )
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0, help="first seed")
     parser.add_argument("--expert", action="store_true", help="also run the TAMP expert")

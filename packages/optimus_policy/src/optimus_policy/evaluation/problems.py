@@ -41,18 +41,27 @@ def dataset_env_kwargs(root: Path) -> tuple[str, dict]:
     return env_id, kwargs
 
 
-def validation_problems(root: Path, count: int, split: str = "validation") -> list[Problem]:
-    """The first ``count`` episodes of ``split``, with their initial simulator states."""
+def validation_problems(
+    root: Path, count: int, split: str = "validation", skip: int = 0
+) -> list[Problem]:
+    """``count`` episodes of ``split`` after its first ``skip``, with their initial states.
+
+    ``skip`` keeps two uses of one split apart: ``optimus-eval`` scores the first 50
+    validation episodes, and ``optimus-select`` picks a checkpoint on the ones after them.
+    """
     root = Path(root)
+    if count < 1 or skip < 0:
+        raise ValueError(f"Need at least one problem and skip >= 0, got {count} and {skip}.")
     episodes = episode_splits(root).get(split, [])
     if not episodes:
         raise ValueError(f"{root} has no {split!r} episodes to evaluate on.")
-    if count > len(episodes):
+    if skip + count > len(episodes):
+        wanted = f"{count} requested" + (f" after the first {skip}" if skip else "")
         raise ValueError(
-            f"{root} has {len(episodes)} {split} episodes, fewer than the {count} requested; "
-            "generate more demos or pass a smaller --episodes."
+            f"{root} has {len(episodes)} {split} episodes, fewer than the {wanted}; "
+            "generate more demos or pass a smaller --episodes" + (" or --skip." if skip else ".")
         )
-    chosen = episodes[:count]
+    chosen = episodes[skip : skip + count]
     meta = _episode_table(root)
     seeds = {}
     if "gen/seed" in meta.column_names:

@@ -1,0 +1,368 @@
+"""``optimus-select``: pick a run's checkpoint by rollouts on validation problems of its own.
+
+    optimus-select --run outputs/train/stack --dataset data/stack [--episodes 25 --skip 50]
+    optimus-eval --policy outputs/train/stack/selected --dataset data/stack
+
+Why: a policy's rollout success swings between the checkpoints of one run and between
+its EMA and training weights, more than between evaluation seeds. On Stack (lowdim
+Transformer-GMM, GMM floor 0.01, EMA 0.9999, 50 problems x 3 seeds), one run scored
+84.0% at 40K steps and 98.0% at 60K, another 91.3% and 78.0%. robomimic, on which the
+OPTIMUS code is built, rolls out every saved checkpoint and keeps the best; but the best
+score on the problems it was picked on overstates what the policy does on new ones.
+
+So this picks on problems that the final score never sees. ``optimus-eval`` scores the
+first 50 validation episodes by default; this scores each candidate on ``--episodes``
+validation episodes after the first ``--skip`` (50), picks the one with the highest
+success, and writes it as an ordinary checkpoint directory, ``RUN/selected``, for
+``optimus-eval`` to score on the untouched first 50. ``optimus-eval`` refuses to score a
+selected checkpoint on any episode it was selected on, since that number would be biased.
+
+Candidates are the run's numbered checkpoints from ``--from-step`` on; a run trained with
+an EMA (``ema_decay``) gives two per checkpoint, acting with the average and with the
+training weights. Ties go to the later step (more training, and checkpoint averaging
+showed late weights agree more), then to the EMA. Each candidate's result is saved under
+``RUN/selection/candidates/`` with everything it depends on (the weights' hash, the
+problems, the seeds, the episode limit), so a killed selection resumes where it stopped
+and a changed run is scored again.
+
+``RUN/selected`` mirrors a LeRobot checkpoint: ``pretrained_model/`` (the chosen files,
+hard-linked where the filesystem allows, with ``act_with_ema`` set for the chosen
+weights, and ``selected_from.json`` recording the choice) and
+``training_state/training_step.json``. ``RUN/selection/selection.{json,md,png}`` hold
+every candidate's score (the PNG needs matplotlib).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import shutil
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from optimus_policy.averaging import MODEL_FILE, pretrained_dir, run_checkpoints
+
+RECORD_FILE = "selected_from.json"
+WEIGHTS = ("ema", "training")
+_SCORE_FIELDS = ("success_mean", "success_per_seed", "episode_indices", "failures")
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One way to act from a run: a saved checkpoint, with its EMA or its training weights."""
+
+    checkpoint: Path  # RUN/checkpoints/STEP
+    step: int
+    weights: str  # "ema" or "training"
+    has_ema: bool  # whether the run was trained with one (ema_decay)
+
+    @property
+    def name(self) -> str:
+        return f"{self.step:06d}_{self.weights}"
+
+
+@dataclass(frozen=True)
+class SelectionProblems:
+    """The validation episodes a selection scores on, and with which rollout seeds."""
+
+    dataset: Path
+    episodes: int
+    skip: int
+    seeds: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class CandidateScore:
+    candidate: Candidate
+    success_mean: float
+    success_per_seed: list[float]
+    episode_indices: list[int]
+    failures: dict[str, int]
+
+    def as_json(self) -> dict:
+        saved = {k: v for k, v in asdict(self).items() if k != "candidate"}
+        step, weights = self.candidate.step, self.candidate.weights
+        return {
+            "checkpoint": str(self.candidate.checkpoint),
+            "step": step,
+            "weights": weights,
+        } | saved
+
+
+def candidates(run: Path, from_step: int = 0, weights: str = "both") -> list[Candidate]:
+    """The run's checkpoints at or after ``from_step``, once per set of weights to try."""
+    if weights not in ("both", *WEIGHTS):
+        raise ValueError(f"weights must be 'both', 'ema' or 'training', got {weights!r}.")
+    found = []
+    for checkpoint in run_checkpoints(run):
+        step = int(checkpoint.name)
+        if step < from_step:
+            continue
+        config = json.loads((pretrained_dir(checkpoint) / "config.json").read_text())
+        has_ema = config.get("ema_decay") is not None
+        if weights == "ema" and not has_ema:
+            raise ValueError(
+                f"{checkpoint} was trained without an EMA of its weights; select with "
+                "--weights training (or both)."
+            )
+        kinds = WEIGHTS if has_ema else ("training",)
+        found += [
+            Candidate(checkpoint, step, kind, has_ema)
+            for kind in kinds
+            if weights in ("both", kind)
+        ]
+    if not found:
+        raise ValueError(f"{run} has no checkpoints at or after step {from_step}.")
+    return found
+
+
+def _weights_hash(checkpoint: Path) -> str:
+    digest = hashlib.sha256()
+    with open(pretrained_dir(checkpoint) / MODEL_FILE, "rb") as file:
+        while block := file.read(1 << 22):
+            digest.update(block)
+    return digest.hexdigest()[:16]
+
+
+def _result_key(candidate: Candidate, problems: SelectionProblems) -> dict:
+    import gymnasium as gym
+
+    import optimus_envs  # noqa: F401  (registers the ids gym.spec looks up)
+    from optimus_policy.evaluation.problems import dataset_env_kwargs
+
+    env_id = dataset_env_kwargs(problems.dataset)[0]
+    return {
+        "weights_sha256": _weights_hash(candidate.checkpoint),
+        "weights": candidate.weights,
+        "dataset": str(problems.dataset.resolve()),
+        "episodes": problems.episodes,
+        "skip": problems.skip,
+        "seeds": list(problems.seeds),
+        "max_episode_steps": gym.spec(env_id).max_episode_steps,
+    }
+
+
+def score(
+    candidate: Candidate,
+    problems: SelectionProblems,
+    results_dir: Path,
+    device: str | None = None,
+    workers: int = 1,
+) -> CandidateScore:
+    """Roll ``candidate`` out on ``problems`` with ``optimus-eval``, or reuse its saved result."""
+    from optimus_policy.evaluation.cli import build_parser, evaluate
+
+    key = _result_key(candidate, problems)
+    path = results_dir / f"{candidate.name}.json"
+    if path.is_file():
+        saved = json.loads(path.read_text())
+        if saved["key"] == key:
+            fields = {k: saved["score"][k] for k in _SCORE_FIELDS}
+            return CandidateScore(candidate, **fields)
+    argv = ["--policy", str(pretrained_dir(candidate.checkpoint))]
+    argv += ["--dataset", str(problems.dataset), "--episodes", str(problems.episodes)]
+    argv += ["--skip", str(problems.skip), "--seed", str(problems.seeds[0])]
+    argv += ["--seeds", str(len(problems.seeds)), "--workers", str(workers)]
+    argv += ["--device", device] if device else []
+    argv += ["--no-ema"] if candidate.weights == "training" and candidate.has_ema else []
+    report = evaluate(build_parser().parse_args(argv))
+    (summary,) = report["summaries"]
+    result = CandidateScore(
+        candidate,
+        success_mean=summary["success_mean"],
+        success_per_seed=summary["success_per_seed"],
+        episode_indices=sorted({r["episode"] for r in report["episode_results"]}),
+        failures=summary["failures"],
+    )
+    results_dir.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"key": key, "score": result.as_json()}, indent=2))
+    return result
+
+
+def best(scores: list[CandidateScore]) -> CandidateScore:
+    """The highest success; ties to the later step, then to the EMA."""
+    if not scores:
+        raise ValueError("No candidates were scored.")
+    return max(
+        scores,
+        key=lambda s: (s.success_mean, s.candidate.step, s.candidate.weights == "ema"),
+    )
+
+
+def _link_or_copy(source: str, destination: str) -> None:
+    try:
+        os.link(source, destination)
+    except OSError:  # another filesystem, or one without hard links
+        shutil.copy2(source, destination)
+
+
+def write_selected(
+    chosen: CandidateScore, problems: SelectionProblems, candidates_scored: int, out: Path
+) -> Path:
+    """Write ``chosen`` as the checkpoint directory ``out``; returns its pretrained_model."""
+    source = pretrained_dir(chosen.candidate.checkpoint)
+    step_file = chosen.candidate.checkpoint / "training_state" / "training_step.json"
+    if out.exists():
+        shutil.rmtree(out)
+    model = out / "pretrained_model"
+    ignored = shutil.ignore_patterns("config.json", RECORD_FILE)
+    shutil.copytree(source, model, ignore=ignored, copy_function=_link_or_copy)
+    # Written afresh, not through a hard link, so the source checkpoint stays as it was.
+    config = json.loads((source / "config.json").read_text())
+    if chosen.candidate.has_ema:
+        config["act_with_ema"] = chosen.candidate.weights == "ema"
+    (model / "config.json").write_text(json.dumps(config, indent=4))
+    (out / "training_state").mkdir()
+    shutil.copy2(step_file, out / "training_state" / step_file.name)
+    record = {
+        "checkpoint": str(chosen.candidate.checkpoint.resolve()),
+        "step": chosen.candidate.step,
+        "weights": chosen.candidate.weights,
+        "dataset": str(problems.dataset.resolve()),
+        "selection_episodes": chosen.episode_indices,
+        "seeds": list(problems.seeds),
+        "success": chosen.success_mean,
+        "candidates": candidates_scored,
+    }
+    (model / RECORD_FILE).write_text(json.dumps(record, indent=2))
+    return model
+
+
+def selection_record(checkpoint: Path) -> dict | None:
+    """What ``optimus-select`` recorded in a selected ``pretrained_model``; None otherwise."""
+    path = checkpoint / RECORD_FILE
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def markdown(scores: list[CandidateScore], chosen: CandidateScore, problems: SelectionProblems):
+    lines = [
+        f"# Checkpoint selection on {problems.episodes} validation problems after the first "
+        f"{problems.skip} x {len(problems.seeds)} seed(s)",
+        "",
+        "| step | weights | success | per seed | most frequent failure |",
+        "|---:|---|---:|---|---|",
+    ]
+    for s in sorted(scores, key=lambda s: (s.candidate.step, s.candidate.weights)):
+        mark = "**" if s is chosen else ""
+        failure = next(iter(s.failures), "-")
+        per_seed = " / ".join(f"{100 * r:.0f}" for r in s.success_per_seed)
+        lines.append(
+            f"| {mark}{s.candidate.step}{mark} | {mark}{s.candidate.weights}{mark} | "
+            f"{mark}{100 * s.success_mean:.1f}%{mark} | {per_seed} | {failure} |"
+        )
+    lines += ["", f"Selected: step {chosen.candidate.step}, {chosen.candidate.weights} weights."]
+    return "\n".join(lines)
+
+
+def plot(scores: list[CandidateScore], chosen: CandidateScore, path: Path) -> bool:
+    """Success against step, a line per set of weights; False without matplotlib."""
+    try:
+        import matplotlib
+    except ImportError:
+        return False
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axis = plt.subplots(figsize=(7, 4))
+    for weights in WEIGHTS:
+        points = sorted(
+            (s.candidate.step, 100 * s.success_mean)
+            for s in scores
+            if s.candidate.weights == weights
+        )
+        if points:
+            axis.plot(*zip(*points, strict=True), marker="o", label=f"{weights} weights")
+    axis.scatter(
+        [chosen.candidate.step],
+        [100 * chosen.success_mean],
+        s=160,
+        facecolors="none",
+        edgecolors="k",
+        label="selected",
+        zorder=3,
+    )
+    axis.set(xlabel="training step", ylabel="success on the selection problems (%)", ylim=(0, 105))
+    axis.legend()
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+    return True
+
+
+def select(args: argparse.Namespace) -> CandidateScore:
+    """Score every candidate of ``args.run``, write the selection and the chosen checkpoint."""
+    from tqdm import tqdm
+
+    if args.workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {args.workers}.")
+    run = args.run
+    problems = SelectionProblems(
+        args.dataset, args.episodes, args.skip, tuple(range(args.seed, args.seed + args.seeds))
+    )
+    # Fails now, naming the shortfall, rather than after the first candidate's rollouts.
+    from optimus_policy.evaluation.problems import validation_problems
+
+    validation_problems(args.dataset, args.episodes, skip=args.skip)
+    todo = candidates(run, args.from_step, args.weights)
+    results_dir = run / "selection" / "candidates"
+    scores = [
+        score(candidate, problems, results_dir, args.device, args.workers)
+        for candidate in tqdm(todo, desc="select", unit="candidate")
+    ]
+    chosen = best(scores)
+    out = args.out or run / "selected"
+    write_selected(chosen, problems, len(scores), out)
+    report_dir = run / "selection"
+    table = markdown(scores, chosen, problems)
+    (report_dir / "selection.md").write_text(table + "\n")
+    report = {
+        "run": str(run.resolve()),
+        "problems": {**asdict(problems), "dataset": str(problems.dataset.resolve())},
+        "selected": str(out / "pretrained_model"),
+        "scores": [s.as_json() for s in scores],
+    }
+    (report_dir / "selection.json").write_text(json.dumps(report, indent=2))
+    if not plot(scores, chosen, report_dir / "selection.png"):
+        print("matplotlib is not installed: no selection.png (pip install matplotlib).")
+    print(table)
+    print(f"Wrote {out / 'pretrained_model'}; score it with optimus-eval --policy {out}")
+    return chosen
+
+
+def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
+    parser = parser or argparse.ArgumentParser(
+        prog="optimus-select", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("--run", type=Path, required=True, help="a lerobot-train output dir")
+    parser.add_argument("--dataset", type=Path, required=True, help="the dataset it was trained on")
+    parser.add_argument("--episodes", type=int, default=25, help="selection problems")
+    parser.add_argument(
+        "--skip",
+        type=int,
+        default=50,
+        help="validation episodes left to optimus-eval (its --episodes); selection uses later ones",
+    )
+    parser.add_argument("--seeds", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=0, help="first seed")
+    parser.add_argument("--from-step", type=int, default=0, help="ignore earlier checkpoints")
+    parser.add_argument("--weights", choices=("both", *WEIGHTS), default="both")
+    parser.add_argument("--device", default=None)
+    parser.add_argument("--workers", type=int, default=1, help="processes per candidate")
+    parser.add_argument("--out", type=Path, default=None, help="default: RUN/selected")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    return run(build_parser().parse_args(argv))
+
+
+def run(args: argparse.Namespace) -> int:
+    select(args)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

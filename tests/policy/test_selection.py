@@ -1,0 +1,113 @@
+"""``optimus-select``: a run's checkpoints scored on validation problems that
+``optimus-eval`` then leaves out, end to end on a tiny TAMP dataset (the ``tamp_dataset``
+and ``trained_run`` fixtures of conftest)."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from optimus_policy.evaluation import cli as eval_cli
+from optimus_policy.evaluation.problems import validation_problems
+from optimus_policy.selection import (
+    RECORD_FILE,
+    Candidate,
+    CandidateScore,
+    best,
+    candidates,
+)
+from optimus_policy.selection import main as select_main
+
+
+def _score(step: int, weights: str, success: float) -> CandidateScore:
+    candidate = Candidate(Path(f"run/checkpoints/{step:06d}"), step, weights, has_ema=True)
+    return CandidateScore(candidate, success, [success], [7], {})
+
+
+def test_the_best_candidate_wins_and_ties_go_to_the_later_step_then_the_ema():
+    assert best([_score(1, "ema", 0.5), _score(2, "training", 0.9)]).candidate.step == 2
+    assert best([_score(1, "ema", 0.9), _score(2, "training", 0.5)]).candidate.step == 1
+    tied = best([_score(1, "ema", 0.5), _score(2, "training", 0.5), _score(2, "ema", 0.5)])
+    assert (tied.candidate.step, tied.candidate.weights) == (2, "ema")
+    with pytest.raises(ValueError, match="No candidates"):
+        best([])
+
+
+def test_problems_after_a_skip_are_disjoint_from_the_first(tamp_dataset):
+    (first,) = validation_problems(tamp_dataset, 1)
+    (second,) = validation_problems(tamp_dataset, 1, skip=1)
+    assert first.episode_index != second.episode_index
+    with pytest.raises(ValueError, match=r"after the first 1.*--skip"):
+        validation_problems(tamp_dataset, 2, skip=1)
+
+
+def test_a_run_with_an_ema_offers_both_weights_of_every_checkpoint(trained_run):
+    found = [(c.step, c.weights) for c in candidates(trained_run)]
+    assert found == [(1, "ema"), (1, "training"), (2, "ema"), (2, "training")]
+    assert [(c.step, c.weights) for c in candidates(trained_run, from_step=2, weights="ema")] == [
+        (2, "ema")
+    ]
+    with pytest.raises(ValueError, match="no checkpoints at or after step 3"):
+        candidates(trained_run, from_step=3)
+
+
+def test_select_then_evaluate_on_the_problems_left_out(tamp_dataset, trained_run, tmp_path):
+    source_config = (
+        trained_run / "checkpoints" / "000002" / "pretrained_model" / "config.json"
+    ).read_text()
+    common = ["--run", str(trained_run), "--dataset", str(tamp_dataset), "--episodes", "1"]
+    assert select_main([*common, "--skip", "1", "--from-step", "2"]) == 0
+
+    report = json.loads((trained_run / "selection" / "selection.json").read_text())
+    assert [(s["step"], s["weights"]) for s in report["scores"]] == [(2, "ema"), (2, "training")]
+    (selection_episode,) = {e for s in report["scores"] for e in s["episode_indices"]}
+    assert (trained_run / "selection" / "selection.md").is_file()
+    assert (trained_run / "selection" / "selection.png").is_file()
+
+    selected = trained_run / "selected" / "pretrained_model"
+    record = json.loads((selected / RECORD_FILE).read_text())
+    assert record["selection_episodes"] == [selection_episode] and record["candidates"] == 2
+    chosen = max(
+        report["scores"], key=lambda s: (s["success_mean"], s["step"], s["weights"] == "ema")
+    )
+    assert (record["step"], record["weights"]) == (chosen["step"], chosen["weights"])
+    config = json.loads((selected / "config.json").read_text())
+    assert config["act_with_ema"] is (record["weights"] == "ema")
+    # The selected copy's config is its own: the run's checkpoint is left as it was.
+    assert (
+        trained_run / "checkpoints" / "000002" / "pretrained_model" / "config.json"
+    ).read_text() == source_config
+
+    out = tmp_path / "eval"
+    argv = ["--policy", str(trained_run / "selected"), "--dataset", str(tamp_dataset)]
+    assert eval_cli.main([*argv, "--episodes", "1", "--seeds", "1", "--out", str(out)]) == 0
+    evaluation = json.loads((out / "eval.json").read_text())
+    assert evaluation["episode_results"][0]["episode"] != selection_episode
+    assert evaluation["selected_from"]["step"] == record["step"]
+    assert f"selected at step {record['step']}" in evaluation["summaries"][0]["name"]
+    with pytest.raises(
+        ValueError, match=f"selected on validation episodes \\[{selection_episode}\\]"
+    ):
+        eval_cli.main([*argv, "--episodes", "1", "--skip", "1", "--out", str(tmp_path / "biased")])
+
+
+def test_a_selection_resumes_from_its_saved_scores(tamp_dataset, trained_run, monkeypatch):
+    common = ["--run", str(trained_run), "--dataset", str(tamp_dataset), "--episodes", "1"]
+    resumed = [*common, "--skip", "1", "--from-step", "2", "--weights", "ema"]
+    assert select_main(resumed) == 0
+
+    def no_rollouts(args):
+        raise AssertionError("a saved score was rolled out again")
+
+    monkeypatch.setattr(eval_cli, "evaluate", no_rollouts)
+    assert select_main(resumed) == 0
+    with pytest.raises(AssertionError, match="rolled out again"):  # another seed: new rollouts
+        select_main([*resumed, "--seed", "3"])
+
+
+def test_selection_fails_before_rolling_out_when_the_problems_are_too_few(
+    tamp_dataset, trained_run
+):
+    common = ["--run", str(trained_run), "--dataset", str(tamp_dataset)]
+    with pytest.raises(ValueError, match="fewer than the 2 requested after the first 1"):
+        select_main([*common, "--episodes", "2", "--skip", "1"])
