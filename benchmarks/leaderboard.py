@@ -142,7 +142,13 @@ def recipe_label(kind: str, training: dict, qualifiers: list[str], seed: bool = 
 
 
 def acting_label(qualifiers: list[str]) -> str:
-    """How the policy acted: its training weights or their EMA, plus the rollout options."""
+    """How the policy acted: its training weights or their EMA, plus the rollout options.
+
+    A checkpoint picked by ``optimus-select`` is labelled by that alone, whichever step and
+    weights it picked, so that the picks of several training runs form one series.
+    """
+    if any(q.startswith("selected at step ") for q in qualifiers):
+        return "checkpoint selected on other problems"
     ema = any(q.startswith("EMA ") for q in qualifiers)
     parts = ["EMA" if ema else "training weights"]
     parts += [

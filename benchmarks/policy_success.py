@@ -4,6 +4,7 @@
         [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote [KIND ...]]
         [--supervise-all-steps] [--average-last N] [--ema-decay D] [--gmm-min-std S]
         [--train-seed N] [--run KIND=TRAIN_OUTPUT_DIR ...] [--at-step N]
+        [--select N [--select-from-step S]]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
    generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.1, and
@@ -39,6 +40,10 @@
    ``--average-last N`` adds rows for the uniform average of each run's last N saved
    checkpoints (``optimus-average``; they are 5000 steps apart); a run with fewer
    checkpoints gets no such row, and the report lists it under ``averaging_skipped``.
+   ``--select N`` adds a row per run for the checkpoint ``optimus-select`` picks (every
+   saved one from ``--select-from-step`` on, with its EMA and its training weights) on
+   ``N`` validation problems after the ``--episodes`` scored here, one seed; the row
+   scores the pick on the usual problems, which the pick never saw.
    Each result is saved in its run directory and reused while the checkpoint, problems
    and episode limit stay the same, so a killed leaderboard resumes too.
 
@@ -243,12 +248,16 @@ def evaluate_cached(
     With ``average_last`` the policy is the average of the run's last checkpoints; with
     ``no_ema`` a run trained with an EMA acts with its training weights; ``checkpoint``
     (one of the run's saved ``pretrained_model`` directories) is acted with instead of
-    its last, and its result saved apart from the last's.
+    its last, and its result saved apart from the last's; a checkpoint that
+    ``optimus-select`` wrote is saved apart again, keyed by what was selected.
     """
     import gymnasium as gym
 
     import optimus_envs  # noqa: F401  (registers the ids gym.spec looks up)
     from optimus_policy.evaluation.problems import dataset_env_kwargs
+    from optimus_policy.selection import selection_record
+
+    selected = selection_record(checkpoint) if checkpoint else None
 
     key = {
         "checkpoint_step": training_record(run, checkpoint)["steps"],
@@ -259,10 +268,14 @@ def evaluate_cached(
         "average_last": average_last,
         "no_ema": no_ema,
         "max_episode_steps": gym.spec(dataset_env_kwargs(root)[0]).max_episode_steps,
+        "selected": None
+        if selected is None
+        else {k: selected[k] for k in ("step", "weights", "selection_episodes", "seeds")},
     }
     name = ("vote" if gripper_vote else "sampled") + (f"_avg{average_last}" if average_last else "")
     name += "_noema" if no_ema else ""
     name += f"_step{key['checkpoint_step']}" if checkpoint else ""
+    name += "_selected" if selected else ""
     path = run / "leaderboard_eval" / f"{name}.json"
     if path.exists():
         saved = json.loads(path.read_text())
@@ -270,7 +283,8 @@ def evaluate_cached(
         # those saved before evaluations named failure reasons are evaluated again (the
         # rollouts are seeded, so the same success rate comes back, with its reasons).
         has_reasons = all("failures" in s for s in saved["summaries"])
-        if has_reasons and {"average_last": None, "no_ema": False} | saved["key"] == key:
+        defaults = {"average_last": None, "no_ema": False, "selected": None}
+        if has_reasons and defaults | saved["key"] == key:
             print(f"Reusing {path} (same checkpoint, problems and horizon).", flush=True)
             return saved["summaries"]
     policy = averaged_model(run, average_last) if average_last else (checkpoint or run)
@@ -278,6 +292,17 @@ def evaluate_cached(
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps({"key": key, "summaries": summaries}, indent=2))
     return summaries
+
+
+def select_checkpoint(run: Path, root: Path, args: argparse.Namespace, device: str | None) -> Path:
+    """``optimus-select`` on ``run``: the problems after the ``args.episodes`` scored here."""
+    from optimus_policy.selection import build_parser, select
+
+    argv = ["--run", str(run), "--dataset", str(root), "--episodes", str(args.select)]
+    argv += ["--skip", str(args.episodes), "--from-step", str(args.select_from_step)]
+    argv += ["--device", device] if device else []
+    select(build_parser().parse_args(argv))
+    return run / "selected" / "pretrained_model"
 
 
 def averaged_model(run: Path, last: int) -> Path:
@@ -434,6 +459,16 @@ def main() -> int:
         help="score the Transformer-GMM's checkpoint saved at step N of its run, untrained",
     )
     parser.add_argument(
+        "--select",
+        type=int,
+        default=None,
+        metavar="N",
+        help="also score the checkpoint optimus-select picks on N later validation problems",
+    )
+    parser.add_argument(
+        "--select-from-step", type=int, default=0, help="with --select: ignore earlier ones"
+    )
+    parser.add_argument(
         "--no-expert", action="store_true", help="no TAMP expert row (another table has it)"
     )
     parser.add_argument("--device", default=None)
@@ -443,6 +478,8 @@ def main() -> int:
         raise SystemExit("--average-last needs at least 2 checkpoints.")
     if args.at_step is not None and args.average_last:
         raise SystemExit("--at-step scores one checkpoint; drop --average-last.")
+    if args.select is not None and (args.select < 1 or args.at_step is not None):
+        raise SystemExit("--select needs N >= 1 and picks among checkpoints; drop --at-step.")
     if args.at_step is not None and not 0 < args.at_step <= args.steps:
         raise SystemExit(f"--at-step must be in (0, --steps={args.steps}], got {args.at_step}.")
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
@@ -510,6 +547,11 @@ def main() -> int:
                         no_ema,
                         checkpoint,
                     )
+        if args.select:
+            picked = select_checkpoint(run, root, args, args.device)
+            summaries += evaluate_cached(
+                run, root, args.episodes, args.seeds, args.device, False, checkpoint=picked
+            )
         print(json.dumps(summaries, indent=1), flush=True)  # so far, in case a later one fails
     if not args.no_expert:
         summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
@@ -552,6 +594,13 @@ def main() -> int:
         )
         + "\n\n"
     )
+    if args.select:
+        header += (
+            f"Rows marked 'selected at step N': the checkpoint (and EMA or training weights) "
+            f"of its run that scored best on {args.select} other validation problems "
+            f"(numbers {args.episodes + 1} to {args.episodes + args.select}), one seed "
+            "(optimus-select; each run's pick is in RUN/selection/selection.md).\n\n"
+        )
     if args.average_last:
         header += (
             f"Rows marked 'checkpoints averaged': the uniform average of a run's last "

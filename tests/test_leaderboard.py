@@ -72,6 +72,9 @@ def test_recipes_are_labelled_by_how_they_differ_from_the_paper():
     )
     assert leaderboard.acting_label(["no EMA", "gripper vote"]) == "training weights, gripper vote"
     assert leaderboard.acting_label(["EMA 0.9999"]) == "EMA"
+    # optimus-select's picks share one series, whichever step and weights each run picked.
+    picks = [["no EMA", "selected at step 35000"], ["EMA 0.9999", "selected at step 20000"]]
+    assert {leaderboard.acting_label(q) for q in picks} == {"checkpoint selected on other problems"}
 
 
 def test_reports_on_other_data_get_their_own_table_and_repeats_are_dropped(tmp_path):
