@@ -129,7 +129,12 @@ def _weights_hash(checkpoint: Path) -> str:
 def _result_key(candidate: Candidate, problems: SelectionProblems) -> dict:
     import gymnasium as gym
 
-    import optimus_envs  # noqa: F401  (registers the ids gym.spec looks up)
+    try:
+        import optimus_envs  # noqa: F401  (registers the ids gym.spec looks up)
+    except ImportError as error:
+        raise SystemExit(
+            "optimus-select rolls out in the simulator: pip install 'optimus-policy[sim]'."
+        ) from error
     from optimus_policy.evaluation.problems import dataset_env_kwargs
 
     env_id = dataset_env_kwargs(problems.dataset)[0]
@@ -295,8 +300,10 @@ def select(args: argparse.Namespace) -> CandidateScore:
     """Score every candidate of ``args.run``, write the selection and the chosen checkpoint."""
     from tqdm import tqdm
 
-    if args.workers < 1:
-        raise ValueError(f"--workers must be at least 1, got {args.workers}.")
+    if args.workers < 1 or args.seeds < 1:
+        raise ValueError(
+            f"--workers and --seeds must be at least 1, got {args.workers} and {args.seeds}."
+        )
     run = args.run
     problems = SelectionProblems(
         args.dataset, args.episodes, args.skip, tuple(range(args.seed, args.seed + args.seeds))
