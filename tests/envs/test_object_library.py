@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import h5py
-import mujoco
 import numpy as np
 import pytest
 import trimesh
@@ -27,50 +26,29 @@ from optimus_envs.objects.library import (
     load_object,
     object_set,
 )
-from optimus_envs.robot import panda
-from optimus_envs.scene.builder import add_fixed_box, add_mesh_object
-from optimus_envs.scene.layout import TABLE
-
-SETTLE_SECONDS = 1.0
+from optimus_envs.objects.settling import SettleResult, settle_on_table
 
 
-def _dropped_on_table(name: str) -> tuple[mujoco.MjModel, mujoco.MjData, int]:
-    obj = load_object(name)
-    spec = mujoco.MjSpec()
-    panda.configure_physics(spec)
-    add_fixed_box(spec, TABLE)
-    add_mesh_object(spec, "object", obj.asset, obj.decomposition, obj.asset.material.rgba)
-    model = spec.compile()
-    data = mujoco.MjData(model)
-    body = model.body("object").id
-    address = model.jnt_qposadr[model.body_jntadr[body]]
-    data.qpos[address : address + 3] = [0.6, 0.0, TABLE.top_z + 0.002]
-    data.qpos[address + 3 : address + 7] = [np.cos(0.3), 0.0, 0.0, np.sin(0.3)]
-    return model, data, body
-
-
-@pytest.mark.parametrize("name", object_set("72"))
+@pytest.mark.parametrize("name", object_set("19"))
 def test_every_object_settles_on_a_table(name: str) -> None:
     """Dropped 2 mm above the table, each object comes to rest upright where it landed:
-    no explosion, no tunnelling through the table, no jitter once settled."""
-    model, data, body = _dropped_on_table(name)
-    steps = round(SETTLE_SECONDS / model.opt.timestep)
-    start = data.qpos[:3].copy()
-    late_positions = []
-    for step in range(steps):
-        mujoco.mj_step(model, data)
-        assert np.all(np.isfinite(data.qpos)), f"{name} exploded"
-        if step >= steps - 100:
-            late_positions.append(data.xpos[body].copy())
-    late = np.array(late_positions)
-    assert np.linalg.norm(data.qvel[:3]) < 0.01, f"{name} is still moving"
-    assert np.ptp(late, axis=0).max() < 5e-4, f"{name} jitters"
-    assert data.xpos[body][2] > TABLE.top_z - 0.003, f"{name} sank into the table"
-    assert np.linalg.norm(data.xpos[body][:2] - start[:2]) < 0.02, f"{name} slid or bounced"
-    upright = data.xmat[body].reshape(3, 3)[2, 2]
-    assert upright > np.cos(np.deg2rad(5)), f"{name} toppled"
-    penetration = -min(0.0, *(data.contact.dist[: data.ncon]))
-    assert penetration < 2e-3, f"{name} penetrates the table by {penetration * 1000:.1f} mm"
+    no explosion, no tunnelling through the table, no jitter once settled. The 19-object
+    set spans every category; benchmarks/object_settling.py checks all 72, whose convex
+    decompositions would add minutes to a first run of the suite."""
+    assert settle_on_table(name).problems() == []
+
+
+def test_the_drop_check_names_what_failed() -> None:
+    rested = SettleResult("mug_00", True, 0.0, 1e-5, 0.0, 0.001, 0.5, 1e-4)
+    assert rested.problems() == []
+    toppled = SettleResult("vase_00", True, 0.2, 1e-5, -0.01, 0.001, 80.0, 1e-4)
+    assert toppled.problems() == [
+        "vase_00 is still moving at 0.200 m/s",
+        "vase_00 sank into the table",
+        "vase_00 toppled (80.0 deg)",
+    ]
+    nan = float("nan")
+    assert SettleResult("bowl_00", False, *[nan] * 6).problems() == ["bowl_00 exploded"]
 
 
 def test_decomposition_keeps_the_cavity_and_is_cached() -> None:
