@@ -43,7 +43,8 @@
    ``--select N`` adds a row per run for the checkpoint ``optimus-select`` picks (every
    saved one from ``--select-from-step`` on, with its EMA and its training weights) on
    ``N`` validation problems after the ``--episodes`` scored here, one seed; the row
-   scores the pick on the usual problems, which the pick never saw.
+   scores the pick on the usual problems, which the pick never saw, and each run's
+   candidate table is copied beside the report (``KIND_selection.{md,json,png}``).
    Each result is saved in its run directory and reused while the checkpoint, problems
    and episode limit stay the same, so a killed leaderboard resumes too.
 
@@ -305,6 +306,15 @@ def select_checkpoint(run: Path, root: Path, args: argparse.Namespace, device: s
     return run / "selected" / "pretrained_model"
 
 
+def copy_selection(run: Path, out: Path, kind: str) -> None:
+    """Keep a run's selection table beside the report: runs live outside the repository."""
+    import shutil
+
+    out.mkdir(parents=True, exist_ok=True)
+    for source in sorted((run / "selection").glob("selection.*")):
+        shutil.copy2(source, out / f"{kind}_{source.name}")
+
+
 def averaged_model(run: Path, last: int) -> Path:
     """The average of ``run``'s last ``last`` checkpoints, made once and then reused."""
     from optimus_policy.averaging import (
@@ -552,6 +562,7 @@ def main() -> int:
             summaries += evaluate_cached(
                 run, root, args.episodes, args.seeds, args.device, False, checkpoint=picked
             )
+            copy_selection(run, args.out, kind)
         print(json.dumps(summaries, indent=1), flush=True)  # so far, in case a later one fails
     if not args.no_expert:
         summaries += evaluate(None, root, args.episodes, args.seeds, True, args.device)
@@ -599,7 +610,7 @@ def main() -> int:
             f"Rows marked 'selected at step N': the checkpoint (and EMA or training weights) "
             f"of its run that scored best on {args.select} other validation problems "
             f"(numbers {args.episodes + 1} to {args.episodes + args.select}), one seed "
-            "(optimus-select; each run's pick is in RUN/selection/selection.md).\n\n"
+            "(optimus-select; each run's candidates are in KIND_selection.md beside this file).\n\n"
         )
     if args.average_last:
         header += (
