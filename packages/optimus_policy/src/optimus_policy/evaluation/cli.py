@@ -163,7 +163,8 @@ def evaluate(args: argparse.Namespace) -> dict:
     ]
     report["workers"] = args.workers
     if args.policy is not None:
-        selected = check_not_selected_on(resolve_checkpoint(args.policy), args.dataset, problems)
+        checkpoint = resolve_checkpoint(args.policy)
+        selected = check_not_selected_on(checkpoint, args.dataset, problems)
         policy, preprocessor, postprocessor, config = load_policy(
             args.policy, args.device, args.gripper_vote, args.most_likely_mode, args.no_ema
         )
@@ -191,7 +192,6 @@ def evaluate(args: argparse.Namespace) -> dict:
         variant += ", most likely mode" if config.most_likely_mode else ""
         if config.ema_decay is not None:
             variant += f", EMA {config.ema_decay:g}" if config.act_with_ema else ", no EMA"
-        checkpoint = resolve_checkpoint(args.policy)
         averaged = checkpoint / "averaged_from.json"
         if averaged.is_file():  # written by optimus-average
             variant += f", {len(json.loads(averaged.read_text()))} checkpoints averaged"
