@@ -39,14 +39,13 @@ import hashlib
 import json
 import os
 import shutil
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from optimus_policy.averaging import MODEL_FILE, pretrained_dir, run_checkpoints
 
 RECORD_FILE = "selected_from.json"
 WEIGHTS = ("ema", "training")
-_SCORE_FIELDS = ("success_mean", "success_per_seed", "episode_indices", "failures")
 
 
 @dataclass(frozen=True)
@@ -71,6 +70,7 @@ class SelectionProblems:
     episodes: int
     skip: int
     seeds: tuple[int, ...]
+    max_episode_steps: int  # the env's limit: a changed limit changes every score
 
 
 @dataclass(frozen=True)
@@ -126,7 +126,8 @@ def _weights_hash(checkpoint: Path) -> str:
     return digest.hexdigest()[:16]
 
 
-def _result_key(candidate: Candidate, problems: SelectionProblems) -> dict:
+def episode_limit(dataset: Path) -> int:
+    """The episode limit of the env ``dataset`` was generated in."""
     import gymnasium as gym
 
     try:
@@ -137,7 +138,10 @@ def _result_key(candidate: Candidate, problems: SelectionProblems) -> dict:
         ) from error
     from optimus_policy.evaluation.problems import dataset_env_kwargs
 
-    env_id = dataset_env_kwargs(problems.dataset)[0]
+    return gym.spec(dataset_env_kwargs(dataset)[0]).max_episode_steps
+
+
+def _result_key(candidate: Candidate, problems: SelectionProblems) -> dict:
     return {
         "weights_sha256": _weights_hash(candidate.checkpoint),
         "weights": candidate.weights,
@@ -145,7 +149,7 @@ def _result_key(candidate: Candidate, problems: SelectionProblems) -> dict:
         "episodes": problems.episodes,
         "skip": problems.skip,
         "seeds": list(problems.seeds),
-        "max_episode_steps": gym.spec(env_id).max_episode_steps,
+        "max_episode_steps": problems.max_episode_steps,
     }
 
 
@@ -164,8 +168,8 @@ def score(
     if path.is_file():
         saved = json.loads(path.read_text())
         if saved["key"] == key:
-            fields = {k: saved["score"][k] for k in _SCORE_FIELDS}
-            return CandidateScore(candidate, **fields)
+            names = [f.name for f in fields(CandidateScore) if f.name != "candidate"]
+            return CandidateScore(candidate, **{name: saved["score"][name] for name in names})
     argv = ["--policy", str(pretrained_dir(candidate.checkpoint))]
     argv += ["--dataset", str(problems.dataset), "--episodes", str(problems.episodes)]
     argv += ["--skip", str(problems.skip), "--seed", str(problems.seeds[0])]
@@ -305,13 +309,13 @@ def select(args: argparse.Namespace) -> CandidateScore:
             f"--workers and --seeds must be at least 1, got {args.workers} and {args.seeds}."
         )
     run = args.run
-    problems = SelectionProblems(
-        args.dataset, args.episodes, args.skip, tuple(range(args.seed, args.seed + args.seeds))
-    )
     # Fails now, naming the shortfall, rather than after the first candidate's rollouts.
     from optimus_policy.evaluation.problems import validation_problems
 
     validation_problems(args.dataset, args.episodes, skip=args.skip)
+    seeds = tuple(range(args.seed, args.seed + args.seeds))
+    limit = episode_limit(args.dataset)
+    problems = SelectionProblems(args.dataset, args.episodes, args.skip, seeds, limit)
     todo = candidates(run, args.from_step, args.weights)
     results_dir = run / "selection" / "candidates"
     scores = [
