@@ -54,6 +54,7 @@ class Condition:
     preset: str
     episodes: int
     seeds: int
+    tcp_relative_state: bool = False  # the state also holds each cube minus the TCP
 
     def title(self) -> str:
         rotation = (
@@ -63,7 +64,13 @@ class Condition:
         )
         return (
             f"Optimus/Stack-v0, {self.demos} TAMP demos with action noise {self.action_noise:g}"
-            f"{rotation}, preset {self.preset}, "
+            f"{rotation}"
+            + (
+                ", cube positions relative to the TCP in the state"
+                if self.tcp_relative_state
+                else ""
+            )
+            + f", preset {self.preset}, "
             f"{self.episodes} held-out problems x {self.seeds} seeds"
         )
 
@@ -217,6 +224,7 @@ def collect(results: Path) -> dict[Condition, list[Entry]]:
             report["preset"],
             report["episodes"],
             report["seeds"],
+            report.get("tcp_relative_state", False),
         )
         rows = by_condition.setdefault(condition, {})
         source = str(path.with_suffix(".md").relative_to(results))

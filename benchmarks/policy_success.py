@@ -9,7 +9,8 @@
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
    generated once under ``benchmarks/data/``, with ``--action-noise`` (default 0.1, and
    0.02 on rotations) on the executed actions so the demos show corrections
-   (``optimus_tamp.datagen.noise``).
+   (``optimus_tamp.datagen.noise``). ``--tcp-relative-state`` generates (and names) the
+   dataset with each cube's position relative to the TCP in ``environment_state`` too.
 2. Each policy type trained with ``lerobot-train`` (through ``optimus train``: the train
    episodes, batch 16, the paper's optimiser and schedule) for ``--steps`` (the
    Transformer-GMM) or ``--baseline-steps``; runs live in ``benchmarks/runs/``, a finished
@@ -98,7 +99,13 @@ class Recipe:
         return flags + ([] if self.ema_decay is None else [f"--policy.ema_decay={self.ema_decay}"])
 
 
-def dataset(demos: int, preset: str, action_noise: float, rotation_noise: float | None) -> Path:
+def dataset(
+    demos: int,
+    preset: str,
+    action_noise: float,
+    rotation_noise: float | None,
+    tcp_relative_state: bool = False,
+) -> Path:
     from optimus_tamp.datagen.config import DatagenConfig
     from optimus_tamp.datagen.generate import generate
 
@@ -106,6 +113,7 @@ def dataset(demos: int, preset: str, action_noise: float, rotation_noise: float 
     kind = "state" if cameras == () else "cameras"
     name = f"stack_{kind}_{demos}_noise{action_noise:g}"
     name += "" if rotation_noise is None else f"_rot{rotation_noise:g}"
+    name += "_tcprel" if tcp_relative_state else ""
     root = (DATA / name).resolve()
     if not (root / "meta" / "info.json").exists():
         config = DatagenConfig(
@@ -116,6 +124,7 @@ def dataset(demos: int, preset: str, action_noise: float, rotation_noise: float 
             camera_names=cameras,
             action_noise=action_noise,
             action_noise_rotation=rotation_noise,
+            tcp_relative_state=tcp_relative_state,
         )
         generate(config)
     return root
@@ -415,6 +424,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--demos", type=int, default=1000)
     parser.add_argument("--preset", default="lowdim")
+    parser.add_argument(
+        "--tcp-relative-state",
+        action="store_true",
+        help="datagen --tcp-relative-state: the state also holds each cube minus the TCP",
+    )
     parser.add_argument("--action-noise", type=float, default=0.1, help="datagen noise std")
     parser.add_argument(
         "--action-noise-rotation", type=float, default=0.02, help="its std on rotations"
@@ -493,7 +507,13 @@ def main() -> int:
     if args.at_step is not None and not 0 < args.at_step <= args.steps:
         raise SystemExit(f"--at-step must be in (0, --steps={args.steps}], got {args.at_step}.")
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    root = dataset(args.demos, args.preset, args.action_noise, args.action_noise_rotation)
+    root = dataset(
+        args.demos,
+        args.preset,
+        args.action_noise,
+        args.action_noise_rotation,
+        args.tcp_relative_state,
+    )
     summaries = []
     given = parse_runs(args.run)
     if unused := sorted(set(given) - set(args.policies)):
@@ -580,6 +600,7 @@ def main() -> int:
         "preset": args.preset,
         "action_noise": args.action_noise,
         "action_noise_rotation": args.action_noise_rotation,
+        "tcp_relative_state": args.tcp_relative_state,
         "training": training,
         "episodes": args.episodes,
         "seeds": args.seeds,
@@ -591,7 +612,9 @@ def main() -> int:
     (args.out / "policy_success.json").write_text(json.dumps(report, indent=2))
     header = (
         f"# Policies on Optimus/Stack-v0 ({args.demos} TAMP demos with action noise "
-        f"{args.action_noise:g} (rotation {args.action_noise_rotation}), preset {args.preset}, "
+        f"{args.action_noise:g} (rotation {args.action_noise_rotation})"
+        + (", cube positions relative to the TCP in the state" if args.tcp_relative_state else "")
+        + f", preset {args.preset}, "
         f"{args.episodes} held-out problems x {args.seeds} seeds)\n\n"
         "Training: "
         + "; ".join(

@@ -52,6 +52,7 @@ NUM_SUBSTEPS = round(1.0 / (CONTROL_HZ * PHYSICS_DT))  # 25
 SETTLE_STEPS = 50
 AGENT_POS_DIM = 9
 POSE_DIM = 7
+RELATIVE_DIM = 3  # an object's position minus the TCP's (tcp_relative_state)
 ROOM_HALF_SIZE = 10.0  # m; bounds object positions in environment_state
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 MAX_CACHED_MODELS = 16
@@ -108,6 +109,7 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 640),
         render_camera: str = "overview",
+        tcp_relative_state: bool = False,
     ) -> None:
         if obs_type not in OBS_TYPES:
             raise ValueError(f"Unknown obs_type {obs_type!r}; choose one of {OBS_TYPES}.")
@@ -135,6 +137,7 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         self.render_mode = render_mode
         self.render_size = _image_shape(render_size)
         self.render_camera = render_camera
+        self.tcp_relative_state = tcp_relative_state
 
         self._models: dict[int, mujoco.MjModel] = {}
         # Object geometry is immutable: built once per object, not on every oracle() call
@@ -247,11 +250,11 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
                 }
             )
         if self._has_state:
-            pose_low = np.array([-ROOM_HALF_SIZE] * 3 + [-1.0] * 4)
             count = len(self.task.objects)
-            entries["environment_state"] = spaces.Box(
-                np.tile(pose_low, count), np.tile(-pose_low, count), (POSE_DIM * count,), np.float64
-            )
+            low = np.tile(np.array([-ROOM_HALF_SIZE] * 3 + [-1.0] * 4), count)
+            if self.tcp_relative_state:
+                low = np.concatenate([low, np.full(RELATIVE_DIM * count, -2 * ROOM_HALF_SIZE)])
+            entries["environment_state"] = spaces.Box(low, -low, low.shape, np.float64)
         return spaces.Dict(entries)
 
     # --- Gymnasium API ----------------------------------------------------------------
@@ -376,12 +379,19 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         ).astype(np.float32)
 
     def environment_state(self) -> np.ndarray:
-        """Per object in ``task.objects`` order: position (3) and quaternion wxyz (4)."""
-        poses = [
-            np.concatenate([self.data.xpos[body], self.data.xquat[body]])
-            for body in self.index.object_bodies
-        ]
-        return np.concatenate(poses).astype(np.float64)
+        """Per object in ``task.objects`` order: position (3) and quaternion wxyz (4).
+
+        With ``tcp_relative_state``, then per object in the same order its position minus
+        the TCP's (3, world frame), as robosuite's object state carries ``gripper_to_cube``:
+        a state-based policy then reads "over the target" from one input instead of from
+        the difference of two metre-scale ones.
+        """
+        bodies = self.index.object_bodies
+        parts = [np.concatenate([self.data.xpos[b], self.data.xquat[b]]) for b in bodies]
+        if self.tcp_relative_state:
+            tcp = self.data.xpos[self.index.tcp_body]
+            parts += [self.data.xpos[b] - tcp for b in bodies]
+        return np.concatenate(parts).astype(np.float64)
 
     def is_success(self) -> bool:
         return goal_reached(self.model, self.data, self.index, self._goal)

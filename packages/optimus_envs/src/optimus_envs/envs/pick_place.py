@@ -22,7 +22,9 @@ _SHARED_SECTIONS = """
     positions). ``obs_type="state"``: ``{"agent_pos", "environment_state"}`` where
     ``environment_state`` is float64 ``(7 * n_objects,)``: per object in the documented
     order, the object frame's position (3; its origin is the centre of the mesh's
-    footprint at its lowest point when upright) and quaternion w x y z (4).
+    footprint at its lowest point when upright) and quaternion w x y z (4); with
+    ``tcp_relative_state=True`` it is ``(10 * n_objects,)``, followed by each object's
+    position minus the TCP's (3, in the same order).
     ``obs_type="pixels_agent_pos_state"``: all three. Default cameras: ``front_wide`` (the
     ``front`` view widened to take in every platform and bin, as the paper picks a view
     per task) and ``wrist``; ``front``, ``left_shoulder``, ``right_shoulder`` and
@@ -42,7 +44,8 @@ _SHARED_SECTIONS = """
 
     ## Arguments
     ``gymnasium.make(id, obs_type=..., control_mode=..., camera_names=None,
-    image_size=84, render_mode=None, render_size=(480, 640), render_camera="overview")``.
+    image_size=84, render_mode=None, render_size=(480, 640), render_camera="overview",
+    tcp_relative_state=False)``.
 
     ``env.unwrapped.oracle()`` gives each object's
     :class:`~optimus_envs.world_state.MeshGeometry`: mesh, convex parts and validated grasps.

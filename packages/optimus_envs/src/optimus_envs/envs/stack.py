@@ -26,9 +26,11 @@ _SHARED_SECTIONS = """
     TCP quaternion (4, w x y z) and the two finger positions (2, m, 0 closed, 0.04 open).
     ``obs_type="state"``: ``{"agent_pos", "environment_state"}`` where
     ``environment_state`` is float64 ``(7 * n_blocks,)``: for ``cube_0, cube_1, ...`` in order,
-    position (3) then quaternion w x y z (4). ``obs_type="pixels_agent_pos_state"``: all
-    three keys. Cameras: ``front``, ``front_wide``, ``wrist``, ``left_shoulder``,
-    ``right_shoulder``, ``overview``.
+    position (3) then quaternion w x y z (4); with ``tcp_relative_state=True`` it is
+    ``(10 * n_blocks,)``, followed by each block's position minus the TCP's (3, in the same
+    order), as robosuite's object state carries ``gripper_to_cube``.
+    ``obs_type="pixels_agent_pos_state"``: all three keys. Cameras: ``front``,
+    ``front_wide``, ``wrist``, ``left_shoulder``, ``right_shoulder``, ``overview``.
 
     ## Rewards
     Sparse: 0 on the step that reaches success, -1 otherwise.
@@ -45,10 +47,12 @@ _SHARED_SECTIONS = """
 
     ## Arguments
     ``gymnasium.make(id, obs_type=..., control_mode=..., camera_names=None,
-    image_size=84, render_mode=None, render_size=(480, 640), render_camera="overview")``.
-    ``camera_names=None`` uses the task's defaults; ``image_size`` is an int or
-    ``(height, width)``. ``render_mode="rgb_array"`` renders ``render_camera`` at
-    ``render_size`` with shadows and anti-aliasing for videos.
+    image_size=84, render_mode=None, render_size=(480, 640), render_camera="overview",
+    tcp_relative_state=False)``. ``camera_names=None`` uses the task's defaults;
+    ``image_size`` is an int or ``(height, width)``. ``render_mode="rgb_array"`` renders
+    ``render_camera`` at ``render_size`` with shadows and anti-aliasing for videos.
+    ``tcp_relative_state=True`` adds the blocks' offsets from the TCP to
+    ``environment_state`` (see Observation Space).
 
     Exact restore: ``env.unwrapped.get_sim_state()`` returns a flat float64 vector and
     ``env.reset(options={"sim_state": s})`` restores it bitwise. ``env.unwrapped.oracle()``

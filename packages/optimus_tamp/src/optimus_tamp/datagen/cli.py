@@ -59,6 +59,11 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--plan-shard-size", type=int, default=5, help="seeds per plan shard")
     parser.add_argument("--render-shard-size", type=int, default=20, help="demos per shard")
     parser.add_argument("--repo-id", default=None)
+    parser.add_argument(
+        "--tcp-relative-state",
+        action="store_true",
+        help="environment_state also holds each object's position relative to the TCP",
+    )
     return parser
 
 
@@ -96,6 +101,7 @@ def config_from_args(args: argparse.Namespace) -> DatagenConfig:
         render_shard_size=args.render_shard_size,
         write_hdf5=args.format == "hdf5",
         repo_id=args.repo_id,
+        tcp_relative_state=args.tcp_relative_state,
     )
 
 

@@ -36,6 +36,9 @@ class DatagenConfig:
     # dataset's labels stay the expert's clean actions. See optimus_tamp.datagen.noise.
     action_noise: float = 0.0
     action_noise_rotation: float | None = None  # ee_delta_pose rotation dims; None = the same
+    # Record each object's position relative to the TCP in environment_state too
+    # (the env's tcp_relative_state).
+    tcp_relative_state: bool = False
 
     @property
     def noise(self) -> ActionNoise:
@@ -69,6 +72,8 @@ class DatagenConfig:
 
     def env_kwargs(self, obs_type: str) -> dict[str, Any]:
         kwargs: dict[str, Any] = {"obs_type": obs_type, "control_mode": self.control_mode}
+        if self.tcp_relative_state:
+            kwargs["tcp_relative_state"] = True
         if obs_type != "state":
             kwargs["image_size"] = self.image_size
             if self.camera_names is not None:
@@ -89,7 +94,7 @@ class DatagenConfig:
             "workspace": asdict(self.workspace),
             "action_noise": self.action_noise,
             "action_noise_rotation": self.action_noise_rotation,
-        }
+        } | ({"tcp_relative_state": True} if self.tcp_relative_state else {})
 
 
 def check_or_write_identity(config: DatagenConfig) -> None:

@@ -49,6 +49,8 @@ def lerobot_features(env: gym.Env) -> dict[str, dict[str, Any]]:
     }
     objects = [o.name for o in base.task.objects]
     state_names = [f"{o}_{c}" for o in objects for c in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+    if base.tcp_relative_state:
+        state_names += [f"{o}_{c}_from_tcp" for o in objects for c in ("x", "y", "z")]
     action_names = EE_ACTION_NAMES if base.control_mode == "ee_delta_pose" else JOINT_ACTION_NAMES
     features |= {
         "observation.state": {"dtype": "float32", "shape": (9,), "names": AGENT_POS_NAMES},
