@@ -54,6 +54,9 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, trained_run, tmp_path
     assert all(r["failure"] for r in failed)
     assert sum(policy["failures"].values()) == len(failed)
     assert expert["failures"] == {}
+    # The expert closes on cube_1 and lets go over cube_0 (twice more for each re-grasp).
+    assert expert["gripper_changes_mean"] >= 2
+    assert all(r["gripper_changes"] >= 0 for r in report["episode_results"])
     assert report["videos"] and all(path.endswith(".mp4") for path in report["videos"])
     assert report["gripper_vote"] is False and report["most_likely_mode"] is False
     assert report["torch_threads"] == rollout_threads_for("cpu", has_cameras=False)
@@ -107,6 +110,24 @@ def test_the_interval_over_seeds_needs_two_seeds():
     # mean 0.7, sample std 0.1, t(0.975, 2) = 4.303: 0.7 -+ 4.303 * 0.1 / sqrt(3)
     assert three.success_mean == pytest.approx(0.7)
     assert three.success_ci95 == pytest.approx((0.4516, 0.9484), abs=1e-4)
+
+
+def test_gripper_changes_count_each_switch_between_open_and_closed():
+    from optimus_policy.evaluation.report import summarise
+    from optimus_policy.evaluation.rollout import EpisodeResult, GripperChanges
+
+    def changes(commands):
+        counter = GripperChanges()
+        for command in commands:
+            counter.observe(np.array([0.3, -0.2, command]))
+        return counter.count
+
+    assert changes([-1, -1, 1, 1, 1, -1]) == 2  # the gripper starts open: close, then open
+    assert changes([1, 1]) == 1
+    assert changes([-1, 0.0, -0.5]) == 0  # anything but > 0 opens
+    assert changes([0.2, -0.2, 0.2, -0.2]) == 4
+    results = [EpisodeResult(0, 0, True, 9, gripper_changes=n) for n in (2, 4, 9)]
+    assert summarise("policy", results).gripper_changes_mean == 5.0
 
 
 def test_failures_are_counted_by_reason_most_frequent_first():

@@ -210,6 +210,7 @@ def evaluate(args: argparse.Namespace) -> dict:
                 "success": r.success,
                 "steps": r.steps,
                 "failure": r.failure,
+                "gripper_changes": r.gripper_changes,
             }
             for r in results
         ]

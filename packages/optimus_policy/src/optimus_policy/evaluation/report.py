@@ -27,6 +27,9 @@ class Summary:
     # Failed episodes by reason, most frequent first (empty in results saved before
     # evaluations recorded reasons, so that those still load).
     failures: dict[str, int] = field(default_factory=dict)
+    # Mean changes of the commanded gripper per episode (rollout.GripperChanges); None in
+    # results saved before evaluations counted them.
+    gripper_changes_mean: float | None = None
 
 
 def summarise(name: str, results: list[EpisodeResult]) -> Summary:
@@ -53,6 +56,9 @@ def summarise(name: str, results: list[EpisodeResult]) -> Summary:
         latency_p90_ms=float(np.percentile(latencies, 90)) if latencies.size else float("nan"),
         mean_steps_successful=float(np.mean(successful)) if successful else None,
         failures=dict(failures.most_common()),
+        gripper_changes_mean=float(np.mean([r.gripper_changes for r in results]))
+        if results
+        else None,
     )
 
 
@@ -66,16 +72,17 @@ def format_ci95(interval: tuple[float, float] | None) -> str:
 def markdown(summaries: list[Summary]) -> str:
     lines = [
         "| agent | success (mean over seeds) | 95% CI | per seed "
-        "| latency per action (median / p90) | steps |",
-        "|---|---:|---|---|---|---:|",
+        "| latency per action (median / p90) | steps | gripper changes |",
+        "|---|---:|---|---|---|---:|---:|",
     ]
     for s in summaries:
         interval = format_ci95(s.success_ci95)
         per_seed = ", ".join(f"{100 * r:.0f}%" for r in s.success_per_seed)
         steps = f"{s.mean_steps_successful:.0f}" if s.mean_steps_successful else "-"
+        changes = "-" if s.gripper_changes_mean is None else f"{s.gripper_changes_mean:.1f}"
         lines.append(
-            f"| {s.name} | {100 * s.success_mean:.1f}% | {interval} | "
-            f"{per_seed} | {s.latency_median_ms:.2f} / {s.latency_p90_ms:.2f} ms | {steps} |"
+            f"| {s.name} | {100 * s.success_mean:.1f}% | {interval} | {per_seed} | "
+            f"{s.latency_median_ms:.2f} / {s.latency_p90_ms:.2f} ms | {steps} | {changes} |"
         )
     failing = [s for s in summaries if s.failures]
     if failing:

@@ -3,7 +3,10 @@
 The observation path is LeRobot's own: ``preprocess_observation`` (env dict -> policy
 keys), the policy's preprocessor (normalisation), ``select_action``, and the
 postprocessor. The per-action latency covers all of it. Every episode also records why
-it failed, when it did (``optimus_envs.outcome``: never grasped, dropped, ...).
+it failed, when it did (``optimus_envs.outcome``: never grasped, dropped, ...), and how
+often the commanded gripper changed between open and closed: the TAMP expert changes it
+twice per block it moves, and a policy that changes it far more often is deciding to
+let go and re-grasp mid-task.
 """
 
 from __future__ import annotations
@@ -25,6 +28,22 @@ class EpisodeResult:
     frames: list[np.ndarray] = field(default_factory=list)
     # None on success; e.g. "never grasped cube_1" (optimus_envs.outcome.OutcomeTracker).
     failure: str | None = None
+    # Actions whose gripper command (the last dimension, > 0 closes) differs from the one
+    # before; the gripper starts open.
+    gripper_changes: int = 0
+
+
+class GripperChanges:
+    """Counts changes of the commanded gripper between open and closed (it starts open)."""
+
+    def __init__(self) -> None:
+        self.closed = False
+        self.count = 0
+
+    def observe(self, action: np.ndarray) -> None:
+        closed = bool(action[-1] > 0)
+        self.count += closed != self.closed
+        self.closed = closed
 
 
 def run_policy_episode(
@@ -47,6 +66,7 @@ def run_policy_episode(
     outcome = OutcomeTracker(env.unwrapped)
     outcome.observe()
     result = EpisodeResult(episode_index, seed, False, 0)
+    gripper = GripperChanges()
     if record_video:
         result.frames.append(env.render())
     while True:
@@ -55,6 +75,7 @@ def run_policy_episode(
         action = postprocessor(policy.select_action(batch))
         action = action[0].to(torch.float32).numpy()
         result.action_latencies_s.append(time.perf_counter() - started)
+        gripper.observe(action)
         observation, _, terminated, truncated, info = env.step(action)
         outcome.observe()
         result.steps += 1
@@ -63,6 +84,7 @@ def run_policy_episode(
         if terminated or truncated:
             result.success = bool(info["is_success"])
             result.failure = None if result.success else outcome.outcome().failure
+            result.gripper_changes = gripper.count
             return result
 
 
@@ -81,12 +103,15 @@ def run_expert_episode(
     outcome = OutcomeTracker(expert.unwrapped)
     outcome.observe()
     result = EpisodeResult(episode_index, seed, False, 0)
+    gripper = GripperChanges()
     if record_video:
         result.frames.append(expert.render())
     info: dict = {"is_success": False}
     try:
         while True:
-            _, _, terminated, truncated, info = expert.step(expert.expert_action())
+            action = expert.expert_action()
+            gripper.observe(action)
+            _, _, terminated, truncated, info = expert.step(action)
             outcome.observe()
             result.steps += 1
             if record_video:
@@ -99,6 +124,7 @@ def run_expert_episode(
     stats = expert.expert_info()
     per_action = (stats["plan_time_s"] + stats["compute_time_s"]) / max(result.steps, 1)
     result.success = bool(info["is_success"])
+    result.gripper_changes = gripper.count
     if not result.success and result.failure is None:
         result.failure = outcome.outcome().failure
     result.action_latencies_s = [per_action] * max(result.steps, 1)
