@@ -95,6 +95,21 @@ def test_reports_on_other_data_get_their_own_table_and_repeats_are_dropped(tmp_p
     assert best[0].steps == 40000 and best[0].success_mean == pytest.approx(0.9)
 
 
+def test_a_report_on_the_tcp_relative_state_gets_its_own_table(tmp_path):
+    gmm = {"optimus_transformer_gmm": PAPER_TRAINING}
+    rows = [summary("optimus_transformer_gmm (lowdim)", [0.8, 0.9, 1.0])]
+    for name, relative in (("poses", None), ("relative", True)):
+        (tmp_path / name).mkdir()
+        contents = report(1000, rows, gmm)
+        if relative is not None:  # reports from before the option have no such key
+            contents["tcp_relative_state"] = relative
+        (tmp_path / name / "policy_success.json").write_text(json.dumps(contents))
+    conditions = leaderboard.collect(tmp_path)
+    assert sorted(c.tcp_relative_state for c in conditions) == [False, True]
+    titles = [c.title() for c in conditions]
+    assert sum("relative to the TCP" in t for t in titles) == 1
+
+
 def test_an_unreadable_agent_name_or_a_missing_training_record_fails_loudly(tmp_path):
     (tmp_path / "policy_success.json").write_text(
         json.dumps(report(1000, [summary("a policy of mine", [1.0])], {}))
