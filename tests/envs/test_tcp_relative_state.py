@@ -32,3 +32,8 @@ def test_the_state_ends_with_each_object_minus_the_tcp(env_id):
 def test_the_default_state_is_the_poses_alone():
     env = optimus_envs.make("Optimus/Stack-v0", obs_type="state")
     assert env.observation_space["environment_state"].shape == (14,)
+
+
+def test_the_option_without_a_state_observation_fails_early():
+    with pytest.raises(ValueError, match="has none"):
+        optimus_envs.make("Optimus/Stack-v0", obs_type="pixels_agent_pos", tcp_relative_state=True)

@@ -113,6 +113,11 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
     ) -> None:
         if obs_type not in OBS_TYPES:
             raise ValueError(f"Unknown obs_type {obs_type!r}; choose one of {OBS_TYPES}.")
+        if tcp_relative_state and "state" not in obs_type:
+            raise ValueError(
+                f"tcp_relative_state extends environment_state, which obs_type={obs_type!r} "
+                "has none; use obs_type='state' or 'pixels_agent_pos_state'."
+            )
         if control_mode not in CONTROL_MODES:
             raise ValueError(
                 f"Unknown control_mode {control_mode!r}; choose one of {CONTROL_MODES}."
