@@ -56,7 +56,9 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, trained_run, tmp_path
     assert expert["failures"] == {}
     # The expert closes on cube_1 and lets go over cube_0 (twice more for each re-grasp).
     assert expert["gripper_changes_mean"] >= 2
-    assert all(r["gripper_changes"] >= 0 for r in report["episode_results"])
+    # The summary's mean is the mean of the counts each episode record carries.
+    counts = [r["gripper_changes"] for r in report["episode_results"]]
+    assert policy["gripper_changes_mean"] == pytest.approx(np.mean(counts))
     assert report["videos"] and all(path.endswith(".mp4") for path in report["videos"])
     assert report["gripper_vote"] is False and report["most_likely_mode"] is False
     assert report["torch_threads"] == rollout_threads_for("cpu", has_cameras=False)
