@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import textwrap
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -352,7 +353,8 @@ def plot(condition: Condition, entries: list[Entry], path: Path) -> None:
         xlabel="training steps (thousands)",
         ylabel="success (%)",
         ylim=(-2, 105),
-        title=condition.title().replace(", preset", ",\npreset"),
+        # Wrapped: the longest titles are wider than the axes and would be clipped.
+        title=textwrap.fill(condition.title(), 80),
     )
     axis.title.set_fontsize(9)
     axis.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
