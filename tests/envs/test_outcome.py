@@ -64,6 +64,16 @@ def test_block_let_go_away_from_the_base_was_dropped_before_it(env):
     assert tracker.outcome().failure == "dropped cube_1 before cube_0"
 
 
+def test_holding_away_from_the_support_is_told_from_holding_over_it(env):
+    tracker = OutcomeTracker(env.unwrapped)
+    tracker.observe()
+    assert not tracker.holds_away_from_support()  # nothing pinched
+    _pick_and_place(env, tracker, 0, 4)  # lifted where it stood, beside the base
+    assert tracker.holds_away_from_support()
+    _pick_and_place(env, tracker, 4, 5)  # carried to above the base
+    assert not tracker.holds_away_from_support()
+
+
 def test_block_let_go_over_the_base_and_found_beside_it_fell_off(env):
     tracker = OutcomeTracker(env.unwrapped)
     _pick_and_place(env, tracker, 0, 5)  # carried to above the base

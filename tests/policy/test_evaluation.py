@@ -59,6 +59,10 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, trained_run, tmp_path
     # The summary's mean is the mean of the counts each episode record carries.
     counts = [r["gripper_changes"] for r in report["episode_results"]]
     assert policy["gripper_changes_mean"] == pytest.approx(np.mean(counts))
+    # The expert opens over the base only; re-grasps open fingers that pinch nothing.
+    assert expert["opens_away_from_support_mean"] == 0.0
+    opens = [r["opens_away_from_support"] for r in report["episode_results"]]
+    assert policy["opens_away_from_support_mean"] == pytest.approx(np.mean(opens))
     assert report["videos"] and all(path.endswith(".mp4") for path in report["videos"])
     assert report["gripper_vote"] is False and report["most_likely_mode"] is False
     assert report["torch_threads"] == rollout_threads_for("cpu", has_cameras=False)
@@ -130,6 +134,11 @@ def test_gripper_changes_count_each_switch_between_open_and_closed():
     assert changes([0.2, -0.2, 0.2, -0.2]) == 4
     results = [EpisodeResult(0, 0, True, 9, gripper_changes=n) for n in (2, 4, 9)]
     assert summarise("policy", results).gripper_changes_mean == 5.0
+    counter = GripperChanges()  # observe says which commands open a closed gripper
+    opened = [counter.observe(np.array([0.0, c])) for c in (-1, 1, 1, -1, -1, 1, 0.0)]
+    assert opened == [False, False, False, True, False, False, True]
+    results = [EpisodeResult(0, 0, False, 9, opens_away_from_support=n) for n in (0, 3)]
+    assert summarise("policy", results).opens_away_from_support_mean == 1.5
 
 
 def test_failures_are_counted_by_reason_most_frequent_first():

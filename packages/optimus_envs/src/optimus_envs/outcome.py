@@ -57,6 +57,16 @@ class OutcomeTracker:
         self._held = held
         self._ever_held |= held
 
+    def holds_away_from_support(self) -> bool:
+        """Whether the fingers pinch, as of the last :meth:`observe`, an object that has a
+        goal support and is not over it: where an open command drops it short."""
+        e = self.env
+        return any(
+            obj in self._support
+            and not over_support(e.model, e.data, e.index, obj, self._support[obj])
+            for obj in self._held
+        )
+
     def outcome(self) -> EpisodeOutcome:
         """The episode's outcome. The failure reasons, checked in this order, are:
 

@@ -211,6 +211,7 @@ def evaluate(args: argparse.Namespace) -> dict:
                 "steps": r.steps,
                 "failure": r.failure,
                 "gripper_changes": r.gripper_changes,
+                "opens_away_from_support": r.opens_away_from_support,
             }
             for r in results
         ]

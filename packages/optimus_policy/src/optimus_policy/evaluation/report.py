@@ -30,6 +30,9 @@ class Summary:
     # Mean changes of the commanded gripper per episode (rollout.GripperChanges); None in
     # results saved before evaluations counted them.
     gripper_changes_mean: float | None = None
+    # Mean opens per episode while pinching an object away from its goal support
+    # (rollout.EpisodeResult.opens_away_from_support); None in older results.
+    opens_away_from_support_mean: float | None = None
 
 
 def summarise(name: str, results: list[EpisodeResult]) -> Summary:
@@ -56,10 +59,13 @@ def summarise(name: str, results: list[EpisodeResult]) -> Summary:
         latency_p90_ms=float(np.percentile(latencies, 90)) if latencies.size else float("nan"),
         mean_steps_successful=float(np.mean(successful)) if successful else None,
         failures=dict(failures.most_common()),
-        gripper_changes_mean=float(np.mean([r.gripper_changes for r in results]))
-        if results
-        else None,
+        gripper_changes_mean=_mean([r.gripper_changes for r in results]),
+        opens_away_from_support_mean=_mean([r.opens_away_from_support for r in results]),
     )
+
+
+def _mean(values: list[int]) -> float | None:
+    return float(np.mean(values)) if values else None
 
 
 def format_ci95(interval: tuple[float, float] | None) -> str:
@@ -69,20 +75,27 @@ def format_ci95(interval: tuple[float, float] | None) -> str:
     return f"[{100 * interval[0]:.1f}, {100 * interval[1]:.1f}]"
 
 
+def _format_mean(value: float | None) -> str:
+    return "-" if value is None else f"{value:.1f}"
+
+
 def markdown(summaries: list[Summary]) -> str:
     lines = [
         "| agent | success (mean over seeds) | 95% CI | per seed "
-        "| latency per action (median / p90) | steps | gripper changes |",
-        "|---|---:|---|---|---|---:|---:|",
+        "| latency per action (median / p90) | steps | gripper changes "
+        "| opens away from the support |",
+        "|---|---:|---|---|---|---:|---:|---:|",
     ]
     for s in summaries:
         interval = format_ci95(s.success_ci95)
         per_seed = ", ".join(f"{100 * r:.0f}%" for r in s.success_per_seed)
         steps = f"{s.mean_steps_successful:.0f}" if s.mean_steps_successful else "-"
-        changes = "-" if s.gripper_changes_mean is None else f"{s.gripper_changes_mean:.1f}"
+        changes = _format_mean(s.gripper_changes_mean)
+        opens = _format_mean(s.opens_away_from_support_mean)
         lines.append(
             f"| {s.name} | {100 * s.success_mean:.1f}% | {interval} | {per_seed} | "
-            f"{s.latency_median_ms:.2f} / {s.latency_p90_ms:.2f} ms | {steps} | {changes} |"
+            f"{s.latency_median_ms:.2f} / {s.latency_p90_ms:.2f} ms | {steps} | {changes} "
+            f"| {opens} |"
         )
     failing = [s for s in summaries if s.failures]
     if failing:

@@ -6,7 +6,9 @@ postprocessor. The per-action latency covers all of it. Every episode also recor
 it failed, when it did (``optimus_envs.outcome``: never grasped, dropped, ...), and how
 often the commanded gripper changed between open and closed: the TAMP expert changes it
 twice per block it moves, and a policy that changes it far more often is deciding to
-let go and re-grasp mid-task.
+let go and re-grasp mid-task. Of those changes, the opens that came while the fingers
+pinched an object away from its goal support are counted too: each is a let-go short of
+the goal (or a near one, when the fingers close again before the object slips out).
 """
 
 from __future__ import annotations
@@ -31,6 +33,9 @@ class EpisodeResult:
     # Actions whose gripper command (the last dimension, > 0 closes) differs from the one
     # before; the gripper starts open.
     gripper_changes: int = 0
+    # Of those, the opens while the fingers pinched an object that was not over its goal
+    # support (OutcomeTracker.holds_away_from_support).
+    opens_away_from_support: int = 0
 
 
 class GripperChanges:
@@ -40,10 +45,13 @@ class GripperChanges:
         self.closed = False
         self.count = 0
 
-    def observe(self, action: np.ndarray) -> None:
+    def observe(self, action: np.ndarray) -> bool:
+        """Counts ``action``'s gripper command; returns whether it opens a closed gripper."""
         closed = bool(action[-1] > 0)
+        opens = self.closed and not closed
         self.count += closed != self.closed
         self.closed = closed
+        return opens
 
 
 def run_policy_episode(
@@ -75,7 +83,8 @@ def run_policy_episode(
         action = postprocessor(policy.select_action(batch))
         action = action[0].to(torch.float32).numpy()
         result.action_latencies_s.append(time.perf_counter() - started)
-        gripper.observe(action)
+        if gripper.observe(action) and outcome.holds_away_from_support():
+            result.opens_away_from_support += 1
         observation, _, terminated, truncated, info = env.step(action)
         outcome.observe()
         result.steps += 1
@@ -110,7 +119,8 @@ def run_expert_episode(
     try:
         while True:
             action = expert.expert_action()
-            gripper.observe(action)
+            if gripper.observe(action) and outcome.holds_away_from_support():
+                result.opens_away_from_support += 1
             _, _, terminated, truncated, info = expert.step(action)
             outcome.observe()
             result.steps += 1
