@@ -3,7 +3,7 @@
     uv run python benchmarks/policy_success.py [--steps 40000] [--baseline-steps 10000]
         [--decay-steps N] [--batch-size N] [--lr LR] [--gripper-vote [KIND ...]]
         [--supervise-all-steps] [--average-last N] [--ema-decay D] [--gmm-min-std S]
-        [--train-seed N] [--run KIND=TRAIN_OUTPUT_DIR ...] [--at-step N]
+        [--train-seed N] [--dtype bfloat16] [--run KIND=TRAIN_OUTPUT_DIR ...] [--at-step N]
         [--select N [--select-from-step S]]
 
 1. 1000 TAMP demos of Optimus/Stack-v0 (``optimus-datagen``, state-only for ``lowdim``),
@@ -29,7 +29,10 @@
    ``--train-seed`` trains another run of the same recipe (LeRobot's ``--seed``, which
    draws the initial weights, the data order and the dropout masks; the default is
    1000), so a success rate can be checked across training runs and not only across
-   evaluation seeds; it goes into the run names too. ``--at-step N`` scores the
+   evaluation seeds; it goes into the run names too. ``--dtype bfloat16`` trains under
+   bf16 autocast on the CPU too (``dtype``; 2.9x the samples per second of a float32
+   update at batch 64 on an AVX-512-BF16 host, ``train_throughput.py``; the GMM head
+   stays in float32), and goes into the names. ``--at-step N`` scores the
    Transformer-GMM's run as it was at step ``N`` (the checkpoint it saved there, every
    5000 steps) instead of its last, without training: one run gives a learning curve.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
@@ -81,6 +84,8 @@ class Recipe:
     gmm_min_std: float | None = None  # None: the policy's default, 1e-4
     ema_decay: float | None = None  # None: no weight average
     seed: int | None = None  # None: optimus train's default (DEFAULT_SEED)
+    # Autocast precision of the update; None: the policy's default (bf16 on CUDA only).
+    dtype: str | None = None
 
     @property
     def suffix(self) -> str:
@@ -91,12 +96,14 @@ class Recipe:
         parts += [] if self.gmm_min_std is None else [f"minstd{self.gmm_min_std:g}"]
         parts += [] if self.ema_decay is None else [f"ema{self.ema_decay:g}"]
         parts += [] if self.seed in (None, DEFAULT_SEED) else [f"seed{self.seed}"]
+        parts += [] if self.dtype in (None, "float32") else [self.dtype]
         return "".join(f"_{p}" for p in parts)
 
     def policy_flags(self) -> list[str]:
         """LeRobot ``--policy.*`` flags for the fields that have no ``optimus train`` flag."""
         flags = [] if self.gmm_min_std is None else [f"--policy.gmm_min_std={self.gmm_min_std}"]
-        return flags + ([] if self.ema_decay is None else [f"--policy.ema_decay={self.ema_decay}"])
+        flags += [] if self.ema_decay is None else [f"--policy.ema_decay={self.ema_decay}"]
+        return flags + ([] if self.dtype is None else [f"--policy.dtype={self.dtype}"])
 
 
 def dataset(
@@ -378,6 +385,7 @@ def training_record(run: Path, checkpoint: Path | None = None) -> dict:
         "scheduler": config["scheduler"],
         "gmm_min_std": config["policy"].get("gmm_min_std"),
         "ema_decay": config["policy"].get("ema_decay"),
+        "dtype": config["policy"].get("dtype"),
         "seed": config["seed"],
         "continued_from": json.loads(origin.read_text()) if origin.exists() else None,
         "checkpoint": str(checkpoint) if checkpoint else None,  # None: the last
@@ -442,6 +450,12 @@ def main() -> int:
     )
     parser.add_argument("--batch-size", type=int, default=16, help="the paper's is 16")
     parser.add_argument("--lr", type=float, default=None, help="peak learning rate (1e-4)")
+    parser.add_argument(
+        "--dtype",
+        choices=("float32", "bfloat16"),
+        default=None,
+        help="autocast precision of the training update (default: bf16 on CUDA only)",
+    )
     parser.add_argument("--policies", nargs="+", default=list(POLICIES))
     parser.add_argument("--run", nargs="*", default=[], help="KIND=DIR: evaluate, don't train")
     parser.add_argument(
@@ -529,6 +543,7 @@ def main() -> int:
         gmm_min_std=args.gmm_min_std,
         ema_decay=args.ema_decay,
         seed=args.train_seed,
+        dtype=args.dtype,
     )
     entries = [(kind, False) for kind in args.policies]
     if args.supervise_all_steps:
@@ -622,6 +637,7 @@ def main() -> int:
             f"decayed over {t['scheduler']['decay_steps']} steps"
             + ("" if t["gmm_min_std"] in (None, 1e-4) else f", GMM scale floor {t['gmm_min_std']}")
             + ("" if t["ema_decay"] is None else f", weight EMA {t['ema_decay']:g}")
+            + (", bf16 autocast" if t.get("dtype") == "bfloat16" else "")
             + f", training seed {t['seed']}"
             + ("" if not t.get("checkpoint") else f" (a checkpoint of {Path(t['run']).name})")
             for k, t in training.items()

@@ -6,7 +6,8 @@ Each preset of ``optimus_transformer_gmm`` trains for a few steps at the paper's
 size (16) through LeRobot's own pieces (dataset with ``delta_timestamps``, DataLoader,
 processors, the policy's optimiser preset, gradient clipping), on a real Optimus dataset:
 with two 84x84 cameras for ``30M``/``100M`` and state-only for ``lowdim`` (generated once
-under ``benchmarks/data/`` if missing). ``--device cuda`` uses bf16 autocast. Reports the
+under ``benchmarks/data/`` if missing). ``--device cuda`` uses bf16 autocast, and
+``--dtype bfloat16`` does on the CPU too (``--dtype float32`` turns it off). Reports the
 time split into data loading and the update, and the loader's own cost per sample
 (``data[i]`` timed in the main process: what a worker spends, even when the workers keep
 ahead of the update and the data wait is near zero), both with stock LeRobot 0.6 and with
@@ -84,7 +85,13 @@ def windowed_dataset(preset: str, device: str):
 
 
 def measure(
-    preset: str, device: str, batch_size: int, workers: int, threads: int, stock_ms: float
+    preset: str,
+    device: str,
+    dtype: str,
+    batch_size: int,
+    workers: int,
+    threads: int,
+    stock_ms: float,
 ) -> dict:
     from lerobot.policies.factory import make_policy, make_pre_post_processors
 
@@ -103,11 +110,8 @@ def measure(
         multiprocessing_context="spawn" if workers else None,
     )
     optimizer = config.get_optimizer_preset().build(policy.parameters())
-    autocast = (
-        torch.autocast("cuda", dtype=torch.bfloat16)
-        if device == "cuda"
-        else torch.autocast("cpu", enabled=False)
-    )
+    # What LeRobot's Accelerator does for the policy's ``dtype`` (lerobot_train.py).
+    autocast = torch.autocast(device, dtype=torch.bfloat16, enabled=dtype == "bfloat16")
     policy.train()
     batches = iter(loader)
     data_times, update_times = [], []
@@ -137,6 +141,7 @@ def measure(
         "preset": preset,
         "parameters_m": sum(p.numel() for p in policy.parameters()) / 1e6,
         "batch_size": batch_size,
+        "dtype": dtype,
         "threads": threads,
         "stock_sample_ms": stock_ms,
         "sample_ms": sample_ms,
@@ -151,11 +156,18 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--batch-size", type=int, default=16)
+    parser.add_argument(
+        "--dtype",
+        choices=("float32", "bfloat16"),
+        default=None,
+        help="autocast precision of the update (default: bfloat16 on CUDA, float32 on CPU)",
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--threads", type=int, nargs="+", default=[2])
     parser.add_argument("--presets", nargs="+", default=["lowdim", "30M", "100M"])
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
+    dtype = args.dtype or ("bfloat16" if args.device.startswith("cuda") else "float32")
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     from optimus_policy.lerobot_backports import use_column_view_delta_queries
 
@@ -167,14 +179,19 @@ def main() -> int:
     }
     use_column_view_delta_queries()
     rows = [
-        measure(p, args.device, args.batch_size, args.workers, threads, stock_ms[p])
+        measure(p, args.device, dtype, args.batch_size, args.workers, threads, stock_ms[p])
         for p in args.presets
         for threads in args.threads
     ]
     host_after = measure_host_speed() if args.device == "cpu" else None
-    report = {"device": args.device, "rows": rows, **host_fields(host_before, host_after)}
+    report = {
+        "device": args.device,
+        "dtype": dtype,
+        "rows": rows,
+        **host_fields(host_before, host_after),
+    }
     lines = [
-        f"# Training throughput ({args.device}, batch {args.batch_size}, "
+        f"# Training throughput ({args.device}, {dtype}, batch {args.batch_size}, "
         f"{args.workers} loader workers)",
         "",
         "| preset | params | threads | samples/s | loader ms/sample, stock LeRobot "

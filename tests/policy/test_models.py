@@ -4,7 +4,7 @@ import pytest
 import torch
 from torch import distributions as D
 
-from optimus_policy.common.gmm import GMMParams, gmm_log_prob, gmm_sample
+from optimus_policy.common.gmm import GMMHead, GMMParams, gmm_log_prob, gmm_sample
 
 from .conftest import (
     POLICIES,
@@ -43,6 +43,19 @@ def test_gmm_log_prob_matches_torch_distributions():
         D.Categorical(logits=params.logits), D.Independent(D.Normal(params.means, params.scales), 1)
     ).log_prob(actions)
     torch.testing.assert_close(gmm_log_prob(params, actions), reference, rtol=1e-5, atol=1e-5)
+
+
+def test_the_gmm_head_stays_in_float32_under_bf16_autocast():
+    # bf16 rounds means near 1 by 0.004, a fifth of a 0.01 scale: the head must not.
+    head = GMMHead(16, 7, modes=5, min_std=0.01)
+    features = torch.randn(4, 16, generator=torch.Generator().manual_seed(0))
+    reference = head(features)
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        mixed = head(features)
+        assert torch.nn.Linear(16, 7)(features).dtype == torch.bfloat16  # autocast is on
+    for name in ("means", "scales", "logits"):
+        assert getattr(mixed, name).dtype == torch.float32, name
+        torch.testing.assert_close(getattr(mixed, name), getattr(reference, name))
 
 
 def test_low_noise_sampling_returns_a_mode_mean():

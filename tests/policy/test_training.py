@@ -111,9 +111,11 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(state_dataset, tmp_
     out = tmp_path / "run"
     common = ["--dataset", str(state_dataset), "--repo-id", "test/synthetic", "--out", str(out)]
     first = [*common, "--preset", "lowdim", "--steps", "2", "--num-workers", "0", "--device", "cpu"]
-    assert train_main([*first, "--lr", "3e-4"]) == 0
+    # bf16 autocast on the CPU too (LeRobot's Accelerator takes it from policy.dtype)
+    assert train_main([*first, "--lr", "3e-4", "--dtype", "bfloat16"]) == 0
     assert checkpoint_step(last_checkpoint(out)) == 2
     saved = json.loads((last_checkpoint(out) / "train_config.json").read_text())
+    assert saved["policy"]["dtype"] == "bfloat16"
     assert saved["optimizer"]["type"] == "optimus_adamw" and saved["optimizer"]["fused"]
     assert saved["optimizer"]["lr"] == pytest.approx(3e-4)
     assert saved["policy"]["optimizer_final_lr"] == pytest.approx(3e-5)

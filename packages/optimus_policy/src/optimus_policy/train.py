@@ -70,6 +70,8 @@ def lerobot_train_command(args: argparse.Namespace, extra: list[str]) -> list[st
     ]
     if args.decay_steps is not None:
         command.append(f"--policy.optimizer_decay_steps={args.decay_steps}")
+    if args.dtype is not None:
+        command.append(f"--policy.dtype={args.dtype}")
     if args.lr is not None:
         final_lr = args.lr * PAPER_FINAL_LR_RATIO
         command += [f"--policy.optimizer_lr={args.lr}", f"--policy.optimizer_final_lr={final_lr}"]
@@ -173,6 +175,13 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         help="peak learning rate, decayed to a tenth of it as the paper's (default: 1e-4)",
     )
     parser.add_argument("--device", default=None, help="cuda or cpu (default: cuda if present)")
+    parser.add_argument(
+        "--dtype",
+        choices=("float32", "bfloat16"),
+        default=None,
+        help="autocast precision of the update (default: bfloat16 on CUDA, float32 on CPU; "
+        "bfloat16 speeds up a CPU with AVX-512-BF16 too)",
+    )
     parser.add_argument("--num-workers", type=int, default=min(2, os.cpu_count() or 1))
     parser.add_argument("--save-freq", type=int, default=None, help="default: only at the end")
     parser.add_argument("--log-freq", type=int, default=200)

@@ -44,12 +44,22 @@ class GMMHead(nn.Module):
         self.logits = nn.Linear(in_dim, modes)
 
     def forward(self, h: torch.Tensor) -> GMMParams:
+        """The mixture for features ``h``, always in float32.
+
+        Under bf16 autocast the Linear layers would return bf16, whose 8-bit mantissa
+        spaces values between 0.5 and 1 by 0.004: with a 0.01 scale floor a mean's
+        rounding alone would move ``(a - mean) / scale`` by up to 0.2, so the likelihood
+        would train on rounding. The head is a few thousand multiply-adds, so running it
+        in float32 costs nothing next to the trunk that autocast speeds up.
+        """
         shape = (*h.shape[:-1], self.modes, self.action_dim)
-        return GMMParams(
-            means=torch.tanh(self.mean(h)).view(shape),
-            scales=(F.softplus(self.scale(h)) + self.min_std).view(shape),
-            logits=self.logits(h),
-        )
+        with torch.autocast(h.device.type, enabled=False):
+            h = h.float()
+            return GMMParams(
+                means=torch.tanh(self.mean(h)).view(shape),
+                scales=(F.softplus(self.scale(h)) + self.min_std).view(shape),
+                logits=self.logits(h),
+            )
 
 
 def gmm_log_prob(params: GMMParams, actions: torch.Tensor) -> torch.Tensor:
