@@ -137,6 +137,8 @@ def recipe_label(kind: str, training: dict, qualifiers: list[str], seed: bool = 
         differences.append(f"GMM floor {floor:g}")
     if training["batch_size"] != PAPER["batch_size"]:
         differences.append(f"batch {training['batch_size']}")
+    if training.get("dtype") == "bfloat16":  # None: reports before it was recorded
+        differences.append("bf16")
     if "all steps" in qualifiers:
         differences.append("loss on all steps")
     training_seed = training.get("seed", DEFAULT_SEED)  # reports before it was recorded

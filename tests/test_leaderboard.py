@@ -70,6 +70,13 @@ def test_recipes_are_labelled_by_how_they_differ_from_the_paper():
     assert leaderboard.recipe_label("optimus_transformer_gmm", floor, ["all steps"]) == (
         "GMM floor 0.01, loss on all steps, training seed 1 + EMA 0.9999"
     )
+    bf16 = floor | {"batch_size": 64, "dtype": "bfloat16"}
+    assert leaderboard.recipe_label("optimus_transformer_gmm", bf16, []) == (
+        "GMM floor 0.01, batch 64, bf16, training seed 1 + EMA 0.9999"
+    )
+    assert leaderboard.recipe_label("optimus_transformer_gmm", ema | {"dtype": "float32"}, []) == (
+        "paper + EMA 0.9999"
+    )
     assert leaderboard.acting_label(["no EMA", "gripper vote"]) == "training weights, gripper vote"
     assert leaderboard.acting_label(["EMA 0.9999"]) == "EMA"
     # optimus-select's picks share one series, whichever step and weights each run picked.

@@ -92,7 +92,9 @@ class OptimusPolicyConfig(PreTrainedConfig):
     # one thread its products run on weights pre-packed for MKL (common/packed_gpt): the
     # same outputs, faster.
     pack_cpu_transformer: bool = True
-    # "bfloat16" / "float16" / "float32"; None picks bfloat16 on CUDA, float32 elsewhere.
+    # Autocast precision of training (LeRobot's Accelerator reads it): "bfloat16" /
+    # "float16" / "float32"; None picks bfloat16 on CUDA, float32 elsewhere. bfloat16 pays
+    # on a CPU with AVX-512-BF16 too (README); the GMM head stays float32 either way.
     dtype: str | None = None
 
     normalization_mapping: dict[str, NormalizationMode] = field(
