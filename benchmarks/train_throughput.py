@@ -7,7 +7,8 @@ size (16) through LeRobot's own pieces (dataset with ``delta_timestamps``, DataL
 processors, the policy's optimiser preset, gradient clipping), on a real Optimus dataset:
 with two 84x84 cameras for ``30M``/``100M`` and state-only for ``lowdim`` (generated once
 under ``benchmarks/data/`` if missing). ``--device cuda`` uses bf16 autocast, and
-``--dtype bfloat16`` does on the CPU too (``--dtype float32`` turns it off). Reports the
+``--dtype bfloat16`` does on the CPU too (``--dtype float32 bfloat16`` gives a row for each,
+and ``--batch-size 16 64`` one per batch size). Reports the
 time split into data loading and the update, and the loader's own cost per sample
 (``data[i]`` timed in the main process: what a worker spends, even when the workers keep
 ahead of the update and the data wait is near zero), both with stock LeRobot 0.6 and with
@@ -155,10 +156,11 @@ def measure(
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cpu")
-    parser.add_argument("--batch-size", type=int, default=16)
+    parser.add_argument("--batch-size", type=int, nargs="+", default=[16])
     parser.add_argument(
         "--dtype",
         choices=("float32", "bfloat16"),
+        nargs="+",
         default=None,
         help="autocast precision of the update (default: bfloat16 on CUDA, float32 on CPU)",
     )
@@ -167,7 +169,7 @@ def main() -> int:
     parser.add_argument("--presets", nargs="+", default=["lowdim", "30M", "100M"])
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
-    dtype = args.dtype or ("bfloat16" if args.device.startswith("cuda") else "float32")
+    dtypes = args.dtype or ["bfloat16" if args.device.startswith("cuda") else "float32"]
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     from optimus_policy.lerobot_backports import use_column_view_delta_queries
 
@@ -179,29 +181,31 @@ def main() -> int:
     }
     use_column_view_delta_queries()
     rows = [
-        measure(p, args.device, dtype, args.batch_size, args.workers, threads, stock_ms[p])
+        measure(p, args.device, dtype, batch, args.workers, threads, stock_ms[p])
         for p in args.presets
         for threads in args.threads
+        for batch in args.batch_size
+        for dtype in dtypes
     ]
     host_after = measure_host_speed() if args.device == "cpu" else None
     report = {
         "device": args.device,
-        "dtype": dtype,
         "rows": rows,
         **host_fields(host_before, host_after),
     }
     lines = [
-        f"# Training throughput ({args.device}, {dtype}, batch {args.batch_size}, "
-        f"{args.workers} loader workers)",
+        f"# Training throughput ({args.device}, {args.workers} loader workers)",
         "",
-        "| preset | params | threads | samples/s | loader ms/sample, stock LeRobot "
-        "| loader ms/sample, column views | data s/step | update s/step | h per 100K steps |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| preset | params | threads | batch | autocast | samples/s | loader ms/sample, "
+        "stock LeRobot | loader ms/sample, column views | data s/step | update s/step "
+        "| h per 100K steps |",
+        "|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
             f"| {r['preset']} | {r['parameters_m']:.1f}M | {r['threads']} | "
-            f"{r['samples_per_s']:.1f} | {r['stock_sample_ms']:.2f} | {r['sample_ms']:.2f} | "
+            f"{r['batch_size']} | {r['dtype']} | {r['samples_per_s']:.1f} | "
+            f"{r['stock_sample_ms']:.2f} | {r['sample_ms']:.2f} | "
             f"{r['data_s_per_step']:.3f} | {r['update_s_per_step']:.3f} | "
             f"{r['hours_per_100k_steps']:.1f} |"
         )
