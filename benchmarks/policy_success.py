@@ -30,9 +30,9 @@
    draws the initial weights, the data order and the dropout masks; the default is
    1000), so a success rate can be checked across training runs and not only across
    evaluation seeds; it goes into the run names too. ``--dtype bfloat16`` trains under
-   bf16 autocast on the CPU too (``dtype``; 2.9x the samples per second of a float32
-   update at batch 64 on an AVX-512-BF16 host, ``train_throughput.py``; the GMM head
-   stays in float32), and goes into the names. ``--at-step N`` scores the
+   bf16 autocast on the CPU too (``dtype``; 2.5x the samples per second of float32 at
+   batch 64 on an AVX-512-BF16 host, ``train_throughput.py``; the GMM head stays in
+   float32), and goes into the names. ``--at-step N`` scores the
    Transformer-GMM's run as it was at step ``N`` (the checkpoint it saved there, every
    5000 steps) instead of its last, without training: one run gives a learning curve.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
@@ -102,8 +102,7 @@ class Recipe:
     def policy_flags(self) -> list[str]:
         """LeRobot ``--policy.*`` flags for the fields that have no ``optimus train`` flag."""
         flags = [] if self.gmm_min_std is None else [f"--policy.gmm_min_std={self.gmm_min_std}"]
-        flags += [] if self.ema_decay is None else [f"--policy.ema_decay={self.ema_decay}"]
-        return flags + ([] if self.dtype is None else [f"--policy.dtype={self.dtype}"])
+        return flags + ([] if self.ema_decay is None else [f"--policy.ema_decay={self.ema_decay}"])
 
 
 def dataset(
@@ -213,6 +212,8 @@ def train(
         command += ["--lr", str(recipe.lr)]
     if recipe.seed is not None:
         command += ["--seed", str(recipe.seed)]
+    if recipe.dtype is not None:
+        command += ["--dtype", recipe.dtype]
     # LeRobot flags: optimus train passes what follows "--" through.
     lerobot_flags = recipe.policy_flags()
     lerobot_flags += ["--policy.supervise_all_steps=true"] if all_steps else []

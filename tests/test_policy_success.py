@@ -46,7 +46,6 @@ def test_run_names_carry_only_what_differs_from_the_paper():
     assert f"{head}100000{tail}" == "stack_optimus_transformer_gmm_lowdim_100000_ema0.9999_seed1"
     bf16 = policy_success.Recipe(batch_size=64, dtype="bfloat16")
     assert bf16.suffix == "_b64_bfloat16"
-    assert "--policy.dtype=bfloat16" in bf16.policy_flags()
     assert policy_success.Recipe(dtype="float32").suffix == ""  # the CPU default
 
 
