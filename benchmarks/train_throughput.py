@@ -188,11 +188,7 @@ def main() -> int:
         for dtype in dtypes
     ]
     host_after = measure_host_speed() if args.device == "cpu" else None
-    report = {
-        "device": args.device,
-        "rows": rows,
-        **host_fields(host_before, host_after),
-    }
+    report = {"device": args.device, "rows": rows, **host_fields(host_before, host_after)}
     lines = [
         f"# Training throughput ({args.device}, {args.workers} loader workers)",
         "",
