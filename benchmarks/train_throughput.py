@@ -112,7 +112,9 @@ def measure(
     )
     optimizer = config.get_optimizer_preset().build(policy.parameters())
     # What LeRobot's Accelerator does for the policy's ``dtype`` (lerobot_train.py).
-    autocast = torch.autocast(device, dtype=torch.bfloat16, enabled=dtype == "bfloat16")
+    autocast = torch.autocast(
+        torch.device(device).type, dtype=torch.bfloat16, enabled=dtype == "bfloat16"
+    )
     policy.train()
     batches = iter(loader)
     data_times, update_times = [], []

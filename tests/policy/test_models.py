@@ -46,7 +46,7 @@ def test_gmm_log_prob_matches_torch_distributions():
 
 
 def test_the_gmm_head_stays_in_float32_under_bf16_autocast():
-    # bf16 rounds means near 1 by 0.004, a fifth of a 0.01 scale: the head must not.
+    # bf16 rounds means near 1 by up to 0.002, a fifth of a 0.01 scale: the head must not.
     head = GMMHead(16, 7, modes=5, min_std=0.01)
     features = torch.randn(4, 16, generator=torch.Generator().manual_seed(0))
     reference = head(features)
