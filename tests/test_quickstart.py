@@ -8,6 +8,7 @@ from PIL import Image
 
 from optimus_cli.main import main as optimus_main
 from optimus_policy.splits import episode_splits
+from optimus_policy.train import fast_autocast_dtype
 
 
 def test_quickstart_runs_datagen_training_and_evaluation(tmp_path, capsys):
@@ -31,6 +32,11 @@ def test_quickstart_runs_datagen_training_and_evaluation(tmp_path, capsys):
     assert names == ["optimus_transformer_gmm (lowdim, EMA 0.9999)", "TAMP expert"]
     config = json.loads((checkpoint / "config.json").read_text())
     assert config["gmm_min_std"] == 0.01 and config["ema_decay"] == 0.9999
+    # The CPU recipe: batch 64, 2e-4 decayed over the run, the device's fast autocast.
+    assert config["optimizer_lr"] == 2e-4 and config["optimizer_decay_steps"] == 2
+    assert config["dtype"] == fast_autocast_dtype("cpu")
+    train_config = json.loads((checkpoint / "train_config.json").read_text())
+    assert train_config["batch_size"] == 64
     assert report["summaries"][1]["success_mean"] == 1.0
     times = json.loads((tmp_path / "timings.json").read_text())
     phases = ["TAMP expert video", "TAMP data generation", "training", "evaluation"]
@@ -45,3 +51,29 @@ def test_quickstart_refuses_a_non_positive_episode_count(tmp_path):
     with pytest.raises(SystemExit, match="--eval-episodes must be at least 1"):
         optimus_main(argv)
     assert not (tmp_path / "rollout").exists()  # refused before any work
+
+
+def test_the_paper_recipe_is_the_paper_s_and_refuses_recipe_flags(tmp_path):
+    from optimus_cli.quickstart import TrainingRecipe
+
+    assert TrainingRecipe.paper().train_flags() == ["--batch-size", "16"]
+    argv = ["quickstart", "--out", str(tmp_path), "--paper-recipe", "--batch-size", "64"]
+    with pytest.raises(SystemExit, match="drop --batch-size or drop --paper-recipe"):
+        optimus_main(argv)
+    assert not (tmp_path / "rollout").exists()
+
+
+@pytest.mark.parametrize(
+    ("flag", "value"),
+    [
+        ("--batch-size", "0"),
+        ("--lr", "nan"),
+        ("--decay-steps", "0"),
+        ("--gmm-min-std", "0"),
+        ("--ema-decay", "1"),
+    ],
+)
+def test_quickstart_refuses_a_bad_recipe_before_any_work(tmp_path, flag, value):
+    with pytest.raises(SystemExit, match=f"{flag} must be"):
+        optimus_main(["quickstart", "--out", str(tmp_path), flag, value])
+    assert not (tmp_path / "rollout").exists()

@@ -6,18 +6,21 @@
 2. ``--num-demos`` TAMP demonstrations into a LeRobot dataset (``dataset/``; state-only
    for the ``lowdim`` preset, with cameras otherwise), with ``--action-noise`` on the
    executed actions (0.1, and 0.02 on rotations) so the demos show corrections;
-3. ``lerobot-train`` of ``optimus_transformer_gmm`` for ``--steps`` (``train/``), with the
-   GMM scale floor at ``--gmm-min-std`` (0.01; the paper's is 1e-4) and acting with an
-   EMA of the weights (``--ema-decay``, 0.9999). On 1000 Stack demos the floor took the
-   policy from 60.7% to 97.3% after 40K steps, and the EMA lifted it from 64% to 88% at
-   10K steps (though not at 40K; ``benchmarks/results``). ``--paper-recipe`` trains the
-   paper's instead;
+3. ``lerobot-train`` of ``optimus_transformer_gmm`` for ``--steps`` (``train/``) with the
+   CPU recipe (:class:`TrainingRecipe`): batch 64 under bf16 autocast where the device
+   runs bf16 natively, a 2e-4 learning rate decayed to a tenth over the run, the GMM
+   scale floor at 0.01 (the paper's is 1e-4) and acting with an EMA of the weights
+   (0.9999). On 1000 Stack demos it averaged 91.2% (EMA 92.7%) over five 24K-step runs,
+   against 83.6% (78.9%) for batch 16 in float32 with the same floor and EMA in as much
+   time (``benchmarks/results/stack_policy_experiments.md``). Each setting has its flag, and
+   ``--paper-recipe`` trains the paper's recipe instead;
 4. ``optimus-eval`` of the policy and of the TAMP expert on the dataset's validation
    problems (``eval/``; the first ``--eval-episodes`` of them when given), ending in one
    table, and the wall time of each phase (also in ``timings.json``).
 
-The defaults fit in the 30-minute budget on two CPU cores (20.9 minutes on the README's
-host, its first 9 beside another job); the same command scales up with
+The defaults fit in the 30-minute budget on two CPU cores (15.1 minutes on the README's
+host, where the policy solved 50% of the held-out problems against 3.3% for the earlier
+batch-16 float32 default); the same command scales up with
 ``--num-demos 1000 --steps 100000 --preset 30M --device cuda``.
 """
 
@@ -42,12 +45,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--action-noise-rotation", type=float, default=0.02, help="its std on rotations"
     )
-    parser.add_argument("--gmm-min-std", type=float, default=0.01, help="GMM scale floor")
-    parser.add_argument("--ema-decay", type=float, default=0.9999, help="weight EMA decay")
-    parser.add_argument(
+    recipe = parser.add_argument_group(
+        "training recipe", "defaults: the CPU recipe in the module docstring"
+    )
+    recipe.add_argument("--batch-size", type=int, default=None, help="default: 64")
+    recipe.add_argument("--lr", type=float, default=None, help="peak learning rate (2e-4)")
+    recipe.add_argument(
+        "--decay-steps", type=int, default=None, help="its decay to a tenth (over --steps)"
+    )
+    recipe.add_argument(
+        "--dtype",
+        choices=("auto", "float32", "bfloat16"),
+        default=None,
+        help="autocast precision of the update; auto (the default) picks bfloat16 where "
+        "the device runs it natively (CUDA, or a CPU with AVX-512-BF16 or AMX), else float32",
+    )
+    recipe.add_argument("--gmm-min-std", type=float, default=None, help="GMM scale floor (0.01)")
+    recipe.add_argument("--ema-decay", type=float, default=None, help="weight EMA decay (0.9999)")
+    recipe.add_argument(
         "--paper-recipe",
         action="store_true",
-        help="the paper's GMM floor (1e-4) and no weight EMA, instead of the two above",
+        help="train the paper's recipe instead: batch 16, learning rate 1e-4 decayed over "
+        "100K steps, GMM floor 1e-4, no weight EMA, AMP on CUDA only",
     )
     parser.add_argument("--eval-seeds", type=int, default=3)
     parser.add_argument(
@@ -58,6 +77,83 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("outputs/quickstart"))
+
+
+@dataclass(frozen=True)
+class TrainingRecipe:
+    """How the main job trains, beyond the dataset and the step count.
+
+    The default is the CPU recipe of ``benchmarks/results/stack_policy_experiments.md``:
+    batch 64 under bf16 autocast (as fast per step here as the paper's batch 16 in float32),
+    the paper's 1e-4 learning rate scaled by sqrt(4) for the 4x batch and decayed to a
+    tenth over the run, the GMM scale floor at 0.01 and a weight EMA. ``None`` leaves a
+    setting to ``optimus train``, whose defaults are the paper's.
+    """
+
+    batch_size: int
+    lr: float | None
+    decay_steps: int | None
+    dtype: str | None
+    gmm_min_std: float | None
+    ema_decay: float | None
+
+    @classmethod
+    def paper(cls) -> TrainingRecipe:
+        return cls(16, None, None, None, None, None)
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> TrainingRecipe:
+        flags = {
+            "--batch-size": args.batch_size,
+            "--lr": args.lr,
+            "--decay-steps": args.decay_steps,
+            "--dtype": args.dtype,
+            "--gmm-min-std": args.gmm_min_std,
+            "--ema-decay": args.ema_decay,
+        }
+        if args.paper_recipe:
+            given = [flag for flag, value in flags.items() if value is not None]
+            if given:
+                raise SystemExit(
+                    f"--paper-recipe sets the whole training recipe; drop {', '.join(given)} "
+                    "or drop --paper-recipe."
+                )
+            return cls.paper()
+        recipe = cls(
+            batch_size=64 if args.batch_size is None else args.batch_size,
+            lr=2e-4 if args.lr is None else args.lr,
+            decay_steps=args.steps if args.decay_steps is None else args.decay_steps,
+            dtype=args.dtype or "auto",
+            gmm_min_std=0.01 if args.gmm_min_std is None else args.gmm_min_std,
+            ema_decay=0.9999 if args.ema_decay is None else args.ema_decay,
+        )
+        if recipe.batch_size < 1:
+            raise SystemExit(f"--batch-size must be at least 1, got {recipe.batch_size}.")
+        if recipe.decay_steps < 1:
+            raise SystemExit(f"--decay-steps must be at least 1, got {recipe.decay_steps}.")
+        if not 0 < recipe.lr < float("inf"):
+            raise SystemExit(f"--lr must be a positive finite number, got {recipe.lr}.")
+        if not 0 < recipe.gmm_min_std < float("inf"):
+            raise SystemExit(f"--gmm-min-std must be positive, got {recipe.gmm_min_std}.")
+        if not 0 < recipe.ema_decay < 1:
+            raise SystemExit(f"--ema-decay must be in (0, 1), got {recipe.ema_decay}; try 0.9999.")
+        return recipe
+
+    def train_flags(self) -> list[str]:
+        """``optimus train`` flags, then after ``--`` the LeRobot ones it passes through."""
+        flags = ["--batch-size", str(self.batch_size)]
+        if self.lr is not None:
+            flags += ["--lr", str(self.lr)]
+        if self.decay_steps is not None:
+            flags += ["--decay-steps", str(self.decay_steps)]
+        if self.dtype is not None:
+            flags += ["--dtype", self.dtype]
+        lerobot = []
+        if self.gmm_min_std is not None:
+            lerobot.append(f"--policy.gmm_min_std={self.gmm_min_std}")
+        if self.ema_decay is not None:
+            lerobot.append(f"--policy.ema_decay={self.ema_decay}")
+        return flags + (["--", *lerobot] if lerobot else [])
 
 
 @dataclass
@@ -91,6 +187,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.eval_episodes is not None and args.eval_episodes < 1:
         raise SystemExit(f"--eval-episodes must be at least 1, got {args.eval_episodes}.")
+    recipe = TrainingRecipe.from_args(args)
     out = args.out.resolve()
     times = PhaseTimes()
     print(format_summary(expert_rollout(DEFAULT_ENV, args.seed, out / "rollout")))
@@ -114,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
     times.mark("TAMP data generation")
 
     train = out / "train"
-    if _train(train, dataset, args) != 0:
+    if _train(train, dataset, args, recipe) != 0:
         return 1
     times.mark("training")
 
@@ -152,7 +249,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _train(train: Path, dataset: Path, args: argparse.Namespace) -> int:
+def _train(train: Path, dataset: Path, args: argparse.Namespace, recipe: TrainingRecipe) -> int:
     """Train, resume an interrupted run from its last checkpoint, or reuse a finished one."""
     import shutil
 
@@ -187,10 +284,7 @@ def _train(train: Path, dataset: Path, args: argparse.Namespace) -> int:
     ]
     if args.device:
         command += ["--device", args.device]
-    if not args.paper_recipe:  # LeRobot flags, passed through by optimus train
-        command += ["--", f"--policy.gmm_min_std={args.gmm_min_std}"]
-        command += [f"--policy.ema_decay={args.ema_decay}"]
-    return train_main(command)
+    return train_main(command + recipe.train_flags())
 
 
 def _validation_count(dataset: Path) -> int:

@@ -182,3 +182,16 @@ def test_a_learning_rate_must_be_positive(lr):
 
     with pytest.raises(SystemExit):
         build_parser().parse_args(["--dataset", "d", "--out", "o", "--lr", lr])
+
+
+def test_dtype_auto_resolves_to_the_fast_precision_of_the_device(state_dataset, tmp_path):
+    from optimus_policy.train import build_parser, fast_autocast_dtype, lerobot_train_command
+
+    def dtype_flag(device: str) -> list[str]:
+        argv = ["--dataset", str(state_dataset), "--out", str(tmp_path / "run")]
+        args = build_parser().parse_args([*argv, "--device", device, "--dtype", "auto"])
+        return [flag for flag in lerobot_train_command(args, []) if "policy.dtype" in flag]
+
+    assert dtype_flag("cuda") == ["--policy.dtype=bfloat16"]
+    assert dtype_flag("cpu") == [f"--policy.dtype={fast_autocast_dtype('cpu')}"]
+    assert fast_autocast_dtype("cpu") in ("bfloat16", "float32")

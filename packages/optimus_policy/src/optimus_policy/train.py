@@ -41,6 +41,23 @@ def default_device() -> str:
     return "cuda" if torch.cuda.is_available() else "cpu"
 
 
+def fast_autocast_dtype(device: str) -> str:
+    """The autocast precision that trains fastest on ``device``, for ``--dtype auto``.
+
+    bfloat16 on CUDA, and on a CPU with native bf16 products (AVX-512-BF16 or AMX-BF16):
+    there it cut a ``lowdim`` update at batch 64 from 0.233 to 0.089 s
+    (``benchmarks/results/train_throughput_lowdim_bf16``). float32 on other CPUs, where
+    oneDNN would emulate bf16 with conversions and gain little or lose.
+    """
+    import torch
+
+    if torch.device(device).type == "cuda":
+        return "bfloat16"
+    capabilities = torch.cpu.get_capabilities()
+    native = capabilities.get("avx512_bf16") or capabilities.get("amx_bf16")
+    return "bfloat16" if native else "float32"
+
+
 def lerobot_train_command(args: argparse.Namespace, extra: list[str]) -> list[str]:
     root = args.dataset.resolve()
     train_episodes = episode_splits(root)["train"]
@@ -71,7 +88,8 @@ def lerobot_train_command(args: argparse.Namespace, extra: list[str]) -> list[st
     if args.decay_steps is not None:
         command.append(f"--policy.optimizer_decay_steps={args.decay_steps}")
     if args.dtype is not None:
-        command.append(f"--policy.dtype={args.dtype}")
+        dtype = fast_autocast_dtype(device) if args.dtype == "auto" else args.dtype
+        command.append(f"--policy.dtype={dtype}")
     if args.lr is not None:
         final_lr = args.lr * PAPER_FINAL_LR_RATIO
         command += [f"--policy.optimizer_lr={args.lr}", f"--policy.optimizer_final_lr={final_lr}"]
@@ -177,10 +195,10 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--device", default=None, help="cuda or cpu (default: cuda if present)")
     parser.add_argument(
         "--dtype",
-        choices=("float32", "bfloat16"),
+        choices=("float32", "bfloat16", "auto"),
         default=None,
-        help="autocast precision of the update (default: bfloat16 on CUDA, float32 on CPU; "
-        "bfloat16 speeds up a CPU with AVX-512-BF16 too)",
+        help="autocast precision of the update (default: bfloat16 on CUDA, float32 on CPU); "
+        "auto also picks bfloat16 on a CPU with native bf16 products, where it is faster",
     )
     parser.add_argument("--num-workers", type=int, default=min(2, os.cpu_count() or 1))
     parser.add_argument("--save-freq", type=int, default=None, help="default: only at the end")
