@@ -19,8 +19,8 @@
    table, and the wall time of each phase (also in ``timings.json``).
 
 The defaults fit in the 30-minute budget on two CPU cores (15.1 minutes on the README's
-host, where the policy solved 50% of the held-out problems against 3.3% for the earlier
-batch-16 float32 default); the same command scales up with
+host, where the policy solved 50% of the held-out problems against 13.3% for the
+earlier batch-16 float32 default on the same data); the same command scales up with
 ``--num-demos 1000 --steps 100000 --preset 30M --device cuda``.
 """
 
