@@ -99,7 +99,9 @@ class TrainingRecipe:
 
     @classmethod
     def paper(cls) -> TrainingRecipe:
-        return cls(16, None, None, None, None, None)
+        from optimus_policy.train import PAPER_BATCH_SIZE
+
+        return cls(PAPER_BATCH_SIZE, None, None, None, None, None)
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> TrainingRecipe:
