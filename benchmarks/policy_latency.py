@@ -7,13 +7,16 @@ observation (two 84x84 cameras and proprioception, or state only for ``lowdim``)
 ``cache_rollout_tokens`` on (encode only the new frame) and off (re-encode the window,
 robomimic's way); on the CPU, each cached preset once more with the eager transformer
 instead of the packed one (``pack_cpu_transformer``), and the camera presets with the
-eager ResNet trunk instead of the packed one (``pack_cpu_encoders``), their peers. Latency is the
-median over steady-state actions of ``select_action``, eager fp32, on CUDA or on the CPU
-threads that ``optimus-eval``'s rollouts use (``evaluation.threads``: ``--threads`` for
-the camera presets, one for ``lowdim``, whose batch-one products are too small to split),
+eager ResNet trunk instead of the packed one (``pack_cpu_encoders``), their peers. Latency
+is the median over steady-state actions of ``select_action``, eager (float32 but for the
+bf16-trunk rows), on CUDA or on the CPU threads that ``optimus-eval``'s rollouts use
+(``evaluation.threads``: ``--threads`` for the camera presets, one for ``lowdim``, whose
+batch-one products are too small to split),
 plus a ``lowdim cached`` row at ``--threads`` as the peer of that choice; a preset's
 variants are timed in alternating rounds (``--rounds``), so that a shared machine's
-drifting speed hits them alike. ``--compile`` adds the opt-in compiled path
+drifting speed hits them alike. On the CPU the camera presets also act once with the
+packed trunk in bfloat16 (``cpu_encoder_dtype``), on the same weights, with how far its
+features are from float32's. ``--compile`` adds the opt-in compiled path
 (``torch.compile`` with freezing) for ``30M``. In the same run, the TAMP expert's compute
 per action (its up-front plan plus control, divided by its actions) on Optimus/Stack-v0,
 as in the paper's timing table. Before and after the timings it records the host's speed
@@ -36,6 +39,7 @@ from device_results import write_device_results
 from host_speed import host_fields, host_lines, measure_host_speed
 from lerobot.configs.types import FeatureType, PolicyFeature
 
+from optimus_policy.common.cpu_features import native_bf16_supported
 from optimus_policy.evaluation.threads import rollout_threads_for
 
 RESULTS = Path(__file__).parent / "results"
@@ -51,6 +55,7 @@ class Variant:
     packed_trunk: bool
     threads: int
     packed_transformer: bool = True
+    trunk_dtype: str = "float32"  # the packed trunk's precision (cpu_encoder_dtype)
 
 
 def _features(cameras: bool) -> dict[str, PolicyFeature]:
@@ -68,6 +73,7 @@ def _policy(
     cached: bool,
     packed_trunk: bool = True,
     packed_transformer: bool = True,
+    trunk_dtype: str = "float32",
 ):
     from optimus_policy.transformer_gmm.configuration_transformer_gmm import (
         OptimusTransformerGMMConfig,
@@ -80,6 +86,7 @@ def _policy(
         cache_rollout_tokens=cached,
         pack_cpu_encoders=packed_trunk,
         pack_cpu_transformer=packed_transformer,
+        cpu_encoder_dtype=trunk_dtype,
         input_features=_features(preset != "lowdim"),
         output_features={"action": PolicyFeature(FeatureType.ACTION, (7,))},
     )
@@ -149,6 +156,24 @@ def expert_per_action(episodes: int) -> dict:
     return {"median_ms": 1e3 * float(np.median(per_action)), "episodes": episodes}
 
 
+def trunk_feature_error(policy, reference) -> float:
+    """The largest relative RMS difference between two policies' camera-trunk features.
+
+    Both policies hold the same weights; each encodes the same frame with its own packed
+    plan, so this is the precision's effect alone (on random weights and images).
+    """
+    generator = torch.Generator().manual_seed(1)
+    errors = []
+    with torch.inference_mode():
+        for key, encoder in policy.transformer.features.encoders.items():
+            images = torch.rand(1, 3, 76, 76, generator=generator)
+            other = reference.transformer.features.encoders[key]
+            got = encoder.packed_trunk(encoder.trunk, images)
+            want = other.packed_trunk(other.trunk, images)
+            errors.append(float((got - want).pow(2).mean().sqrt() / want.pow(2).mean().sqrt()))
+    return max(errors)
+
+
 def _peer_ratios(by_name: dict, peer: str) -> dict[str, float]:
     """Per preset, the median of ``"<preset> cached, <peer>"`` over ``"<preset> cached"``."""
     return {
@@ -183,6 +208,9 @@ def main() -> int:
             variants[f"{preset} cached, eager transformer"] = Variant(True, True, threads, False)
         if cameras and args.device == "cpu":
             variants[f"{preset} cached, eager trunk"] = Variant(True, False, threads)
+            variants[f"{preset} cached, bf16 trunk"] = Variant(
+                True, True, threads, trunk_dtype="bfloat16"
+            )
         if threads != args.threads:
             variants[f"{preset} cached, {args.threads} threads"] = Variant(True, True, args.threads)
         variants[f"{preset} naive"] = Variant(False, True, threads)
@@ -197,9 +225,13 @@ def main() -> int:
                 variant.cached,
                 variant.packed_trunk,
                 variant.packed_transformer,
+                variant.trunk_dtype,
             )
             for name, variant in variants.items()
         }
+        bf16_name = f"{preset} cached, bf16 trunk"
+        if bf16_name in policies:  # the same weights, so that only the precision differs
+            policies[bf16_name].load_state_dict(policies[f"{preset} cached"].state_dict())
         if "30M compiled" in policies:
             from optimus_policy.common.compile import compile_rollouts
 
@@ -224,7 +256,12 @@ def main() -> int:
                 "packed_transformer": variant.packed_transformer and args.device == "cpu",
                 "compiled": name.endswith("compiled"),
                 "threads": variant.threads,
+                "trunk_dtype": variant.trunk_dtype if cameras else None,
             } | results[name]
+            if variant.trunk_dtype != "float32":
+                row["trunk_feature_rel_rms"] = trunk_feature_error(
+                    policies[name], policies[f"{preset} cached"]
+                )
             if row["compiled"]:
                 row["compile_s"] = compile_s
             rows.append(row)
@@ -237,6 +274,7 @@ def main() -> int:
         for p in ("30M", "100M", "lowdim")
     }
     packing_gains = _peer_ratios(by_name, "eager trunk")
+    bf16_costs = _peer_ratios(by_name, "bf16 trunk")  # < 1: bf16 is faster
     transformer_gains = _peer_ratios(by_name, "eager transformer")
     more_threads = f"lowdim cached, {args.threads} threads"
     thread_gain = (
@@ -250,6 +288,8 @@ def main() -> int:
         "rows": rows,
         "naive_over_cached": ratios,
         "eager_trunk_over_packed": packing_gains,
+        "bf16_trunk_over_float32": bf16_costs,
+        "native_bf16": native_bf16_supported(),
         "eager_transformer_over_packed": transformer_gains,
         "lowdim_threads_over_rollout_threads": thread_gain,
         "tamp_expert_per_action_ms": expert["median_ms"],
@@ -257,7 +297,7 @@ def main() -> int:
         **host_fields(host_before, host_after),
     }
     lines = [
-        f"# Policy latency per action ({args.device}, eager fp32)",
+        f"# Policy latency per action ({args.device}, eager; float32 but for the bf16 trunk)",
         "",
         "| policy | threads | median ms | p90 ms | target |",
         "|---|---:|---:|---:|---|",
@@ -281,6 +321,20 @@ def main() -> int:
         lines.append(
             "Eager trunk / packed trunk (BatchNorm folded, oneDNN pre-packed weights): "
             + ", ".join(f"{p} {r:.2f}x" for p, r in packing_gains.items())
+            + "."
+        )
+    if bf16_costs:
+        errors = {
+            r["preset"]: r["trunk_feature_rel_rms"] for r in rows if "trunk_feature_rel_rms" in r
+        }
+        lines.append(
+            "bf16 trunk / float32 packed trunk (`cpu_encoder_dtype=bfloat16`, "
+            + ("native" if native_bf16_supported() else "emulated: no native")
+            + " bf16 on this CPU): "
+            + ", ".join(
+                f"{p} {r:.2f}x, features {100 * errors[p]:.2f}% off (relative RMS)"
+                for p, r in bf16_costs.items()
+            )
             + "."
         )
     if transformer_gains:

@@ -134,6 +134,7 @@ def test_camera_policies_act_in_channels_last_and_save_and_train_contiguously(tm
 
 def test_lerobot_train_saves_the_average_and_evaluation_loads_it(tmp_path):
     from optimus_policy.evaluation.cli import load_policy
+    from optimus_policy.evaluation.overrides import ActingOverrides
 
     run = train_lowdim_run(tmp_path, "--", "--policy.ema_decay=0.9")
     checkpoint = run / "checkpoints" / "last" / "pretrained_model"
@@ -148,7 +149,8 @@ def test_lerobot_train_saves_the_average_and_evaluation_loads_it(tmp_path):
         name = key.removeprefix("ema.").replace("__", ".")
         assert torch.equal(parameters[name], state[key]), name
 
-    trained, _, _, config = load_policy(checkpoint, "cpu", no_ema=True)  # optimus-eval --no-ema
+    # optimus-eval --no-ema
+    trained, _, _, config = load_policy(checkpoint, "cpu", ActingOverrides(no_ema=True))
     assert config.act_with_ema is False
     parameters = dict(trained.named_parameters())
     for key in averaged:
@@ -162,7 +164,8 @@ def test_lerobot_train_saves_the_average_and_evaluation_loads_it(tmp_path):
 
 def test_no_ema_is_refused_for_a_policy_trained_without_one(tmp_path):
     from optimus_policy.evaluation.cli import load_policy
+    from optimus_policy.evaluation.overrides import ActingOverrides
 
     make_policy(preset="lowdim").save_pretrained(tmp_path / "plain")
     with pytest.raises(ValueError, match="without an EMA"):
-        load_policy(tmp_path / "plain", "cpu", no_ema=True)
+        load_policy(tmp_path / "plain", "cpu", ActingOverrides(no_ema=True))

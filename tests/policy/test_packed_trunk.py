@@ -172,3 +172,47 @@ def test_packing_can_be_turned_off():
     with torch.inference_mode():
         encoder(torch.rand(1, 3, 76, 76))
     assert encoder.packed_trunk is None
+
+
+def _relative_rms(a: torch.Tensor, b: torch.Tensor) -> float:
+    return float((a - b).pow(2).mean().sqrt() / b.pow(2).mean().sqrt())
+
+
+def test_a_bfloat16_plan_is_within_bf16_rounding_of_the_float32_trunk():
+    encoder = _encoder()
+    encoder.packed_trunk = PackedTrunk(torch.bfloat16)
+    images = torch.rand(2, 3, 76, 76, generator=torch.Generator().manual_seed(1))
+    with torch.inference_mode():
+        packed = encoder.packed_trunk(encoder.trunk, images)
+        features = encoder(images)
+    eager = encoder.trunk(images).detach()
+    assert packed.dtype == torch.float32 and features.dtype == torch.float32
+    # bf16 keeps 8 bits of mantissa (a relative step of 2**-8, 0.4%); 17 layers of
+    # rounding leave the features about 1% off, and not exactly equal (bf16 really ran).
+    assert 1e-4 < _relative_rms(packed, eager) < 0.03
+    assert 1e-4 < _relative_rms(features, _eager_features(encoder, images)) < 0.03
+
+
+def test_copies_and_pickles_keep_the_precision():
+    encoder = VisualEncoder((76, 76), pack_dtype=torch.bfloat16).eval()
+    for clone in (copy.deepcopy(encoder), pickle.loads(pickle.dumps(encoder))):
+        assert clone.packed_trunk.dtype == torch.bfloat16 and not clone.packed_trunk._plans
+
+
+def test_other_precisions_are_refused():
+    with pytest.raises(ValueError, match="float32 or bfloat16"):
+        PackedTrunk(torch.float16)
+    with pytest.raises(ValueError, match="cpu_encoder_dtype"):
+        VisualEncoder((76, 76), pack_for_cpu=False, pack_dtype=torch.bfloat16)
+
+
+def test_the_policy_config_sets_the_trunks_precision():
+    from .conftest import make_policy
+
+    policy = make_policy(cpu_encoder_dtype="bfloat16")
+    encoders = policy.transformer.features.encoders.values()
+    assert [e.packed_trunk.dtype for e in encoders] == [torch.bfloat16] * 2
+    with pytest.raises(ValueError, match="float32 or bfloat16"):
+        make_policy(cpu_encoder_dtype="float16")
+    with pytest.raises(ValueError, match="pack_cpu_encoders"):
+        make_policy(cpu_encoder_dtype="bfloat16", pack_cpu_encoders=False)

@@ -51,11 +51,11 @@ def fast_autocast_dtype(device: str) -> str:
     """
     import torch
 
+    from optimus_policy.common.cpu_features import native_bf16_supported
+
     if torch.device(device).type == "cuda":
         return "bfloat16"
-    capabilities = torch.cpu.get_capabilities()
-    native = capabilities.get("avx512_bf16") or capabilities.get("amx_bf16")
-    return "bfloat16" if native else "float32"
+    return "bfloat16" if native_bf16_supported() else "float32"
 
 
 def lerobot_train_command(args: argparse.Namespace, extra: list[str]) -> list[str]:

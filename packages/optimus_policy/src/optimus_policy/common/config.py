@@ -88,6 +88,11 @@ class OptimusPolicyConfig(PreTrainedConfig):
     # pre-packed for oneDNN (common/packed_trunk): the same outputs, faster. Training and
     # other devices always use the eager trunk.
     pack_cpu_encoders: bool = True
+    # The precision of that packed trunk: "bfloat16" runs the two-camera 30M rollout
+    # faster on a CPU with native bf16 (README, Policies), its features within about 1%
+    # of float32's. That shifts every action a little, so float32 (the eager trunk's
+    # outputs to rounding) is the default.
+    cpu_encoder_dtype: str = "float32"
     # Acting on a CPU, the transformer computes the newest position's output only, and on
     # one thread its products run on weights pre-packed for MKL (common/packed_gpt): the
     # same outputs, faster.
@@ -135,6 +140,7 @@ class OptimusPolicyConfig(PreTrainedConfig):
             self.dtype = "bfloat16" if str(self.device).startswith("cuda") else "float32"
         if self.dtype not in ("bfloat16", "float16", "float32"):
             raise ValueError(f"dtype must be bfloat16, float16 or float32, got {self.dtype!r}.")
+        self.check_cpu_encoder_dtype()
         if not self.normalization_std_floor > 0:
             raise ValueError("normalization_std_floor must be positive.")
         if self.ema_decay is not None and not 0.0 < self.ema_decay < 1.0:
@@ -147,6 +153,17 @@ class OptimusPolicyConfig(PreTrainedConfig):
         if self.gripper_vote_dim is not None and not isinstance(self.gripper_vote_dim, int):
             raise ValueError(
                 f"gripper_vote_dim must be an int or None, got {self.gripper_vote_dim!r}."
+            )
+
+    def check_cpu_encoder_dtype(self) -> None:
+        if self.cpu_encoder_dtype not in ("float32", "bfloat16"):
+            raise ValueError(
+                f"cpu_encoder_dtype must be float32 or bfloat16, got {self.cpu_encoder_dtype!r}."
+            )
+        if self.cpu_encoder_dtype != "float32" and not self.pack_cpu_encoders:
+            raise ValueError(
+                "cpu_encoder_dtype applies to the packed CPU trunk only; set "
+                "pack_cpu_encoders=True or leave cpu_encoder_dtype at float32."
             )
 
     # --- inputs ---------------------------------------------------------------------------

@@ -31,6 +31,7 @@ class ObservationFeatures(nn.Module):
                         config.num_keypoints,
                         config.image_feature_dim,
                         pack_for_cpu=config.pack_cpu_encoders,
+                        pack_dtype=getattr(torch, config.cpu_encoder_dtype),
                     )
                     for key in self.camera_keys
                 }

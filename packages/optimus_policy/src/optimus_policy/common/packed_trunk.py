@@ -24,6 +24,14 @@ are never used stale: any change to a source tensor (reassigned, moved to new st
 by ``.to()`` or an EMA swap, or written in place, which bumps its version counter)
 re-packs before the next call (:mod:`optimus_policy.common.inference_plan`), and the
 encoder also drops the plans on every mode switch and state-dict load.
+
+A plan may also run in bfloat16 (``PackedTrunk(torch.bfloat16)``, the policies'
+``cpu_encoder_dtype``): the folded weights are packed in bf16, the image is cast on the
+way in and the features back to float32 on the way out, and oneDNN accumulates in
+float32. Where the CPU multiplies bf16 natively (AVX-512-BF16 or AMX; common/cpu_features)
+that halves the weights' memory traffic and runs the products on bf16 dot-product
+instructions; the features then differ from float32's by about 1% (relative RMS), which
+is why it is opt-in.
 """
 
 from __future__ import annotations
@@ -62,7 +70,9 @@ class _PackedConv:
     groups: int
 
     @classmethod
-    def fold(cls, conv: nn.Conv2d, norm: nn.BatchNorm2d, input_shape: torch.Size) -> _PackedConv:
+    def fold(
+        cls, conv: nn.Conv2d, norm: nn.BatchNorm2d, input_shape: torch.Size, dtype: torch.dtype
+    ) -> _PackedConv:
         weight, bias = fuse_conv_bn_weights(
             conv.weight,
             conv.bias,
@@ -73,10 +83,11 @@ class _PackedConv:
             norm.bias,
         )
         geometry = (tuple(conv.padding), tuple(conv.stride), tuple(conv.dilation), conv.groups)
+        # Folded in float32, then rounded once: folding in bf16 would round twice.
         packed = torch.ops.mkldnn._reorder_convolution_weight(
-            weight.detach(), *geometry, list(input_shape)
+            weight.detach().to(dtype), *geometry, list(input_shape)
         )
-        return cls(packed, bias.detach(), *geometry)
+        return cls(packed, bias.detach().to(dtype), *geometry)
 
     def __call__(self, x: torch.Tensor, activation: str) -> torch.Tensor:
         return torch.ops.mkldnn._convolution_pointwise(
@@ -111,12 +122,13 @@ class _PackedBlock:
 
 
 class _Plan:
-    """The packed trunk for one input shape."""
+    """The packed trunk for one input shape and precision."""
 
-    def __init__(self, trunk: nn.Sequential, input_shape: torch.Size) -> None:
+    def __init__(self, trunk: nn.Sequential, input_shape: torch.Size, dtype: torch.dtype) -> None:
         stem, stem_norm, _, pool, *stages = trunk
+        self.dtype = dtype
         with torch.no_grad():
-            self.stem = _PackedConv.fold(stem, stem_norm, input_shape)
+            self.stem = _PackedConv.fold(stem, stem_norm, input_shape, dtype)
             self.pool = pool
             shape = pool(stem(torch.zeros(input_shape))).shape
             self.blocks: list[_PackedBlock] = []
@@ -125,18 +137,18 @@ class _Plan:
                     shortcut = None
                     if block.downsample is not None:
                         conv, norm = block.downsample
-                        shortcut = _PackedConv.fold(conv, norm, shape)
-                    first = _PackedConv.fold(block.conv1, block.bn1, shape)
+                        shortcut = _PackedConv.fold(conv, norm, shape, dtype)
+                    first = _PackedConv.fold(block.conv1, block.bn1, shape, dtype)
                     middle = block.conv1(torch.zeros(shape)).shape
-                    second = _PackedConv.fold(block.conv2, block.bn2, middle)
+                    second = _PackedConv.fold(block.conv2, block.bn2, middle, dtype)
                     self.blocks.append(_PackedBlock(first, second, shortcut))
                     shape = block.conv2(torch.zeros(middle)).shape
 
     def __call__(self, images: torch.Tensor) -> torch.Tensor:
-        x = self.pool(self.stem(images, "relu"))
+        x = self.pool(self.stem(images.to(self.dtype), "relu"))
         for block in self.blocks:
             x = block(x)
-        return x
+        return x.float()
 
 
 class PackedTrunk(PlanCache[_Plan]):
@@ -145,8 +157,25 @@ class PackedTrunk(PlanCache[_Plan]):
     ``trunk`` is passed at every call; plans are built per input shape on first use and
     dropped when any source tensor changes or :meth:`clear` is called
     (:class:`~optimus_policy.common.inference_plan.PlanCache`). Copies and pickles start
-    empty (packed oneDNN tensors have no storage to copy).
+    empty (packed oneDNN tensors have no storage to copy) and keep the precision.
     """
+
+    dtypes = (torch.float32, torch.bfloat16)
+
+    def __init__(self, dtype: torch.dtype = torch.float32) -> None:
+        if dtype not in self.dtypes:
+            raise ValueError(f"PackedTrunk runs in float32 or bfloat16, not {dtype}.")
+        super().__init__()
+        self.dtype = dtype
+
+    def __deepcopy__(self, memo) -> PackedTrunk:
+        return type(self)(self.dtype)
+
+    def __getstate__(self) -> dict:
+        return {"dtype": self.dtype}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["dtype"])
 
     @staticmethod
     def check_structure(trunk: nn.Sequential) -> None:
@@ -168,5 +197,5 @@ class PackedTrunk(PlanCache[_Plan]):
             )
 
     def __call__(self, trunk: nn.Sequential, images: torch.Tensor) -> torch.Tensor:
-        plan = self.plan(trunk, images.shape, lambda: _Plan(trunk, images.shape))
+        plan = self.plan(trunk, images.shape, lambda: _Plan(trunk, images.shape, self.dtype))
         return plan(images.contiguous())

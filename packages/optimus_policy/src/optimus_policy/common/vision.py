@@ -45,6 +45,8 @@ class VisualEncoder(nn.Module):
     With ``pack_for_cpu`` (and a PyTorch build with oneDNN), acting on a CPU runs the
     trunk through a :class:`PackedTrunk`: BatchNorm folded into the convolutions and the
     weights pre-packed, the same features about 1.5x faster at batch size one.
+    ``pack_dtype=torch.bfloat16`` runs that plan in bf16 (faster on CPUs with native bf16,
+    features within about 1% of float32's); training and the eager trunk are unaffected.
     """
 
     def __init__(
@@ -53,15 +55,22 @@ class VisualEncoder(nn.Module):
         num_keypoints: int = 32,
         feature_dim: int = 64,
         pack_for_cpu: bool = True,
+        pack_dtype: torch.dtype = torch.float32,
     ):
         super().__init__()
+        if pack_dtype != torch.float32 and not (pack_for_cpu and packing_supported()):
+            raise ValueError(
+                f"A {pack_dtype} trunk exists only as the packed CPU plan, which needs "
+                "pack_cpu_encoders and a PyTorch build with oneDNN; leave cpu_encoder_dtype "
+                "at float32."
+            )
         resnet = torchvision.models.resnet18(weights=None)
         self.trunk = nn.Sequential(*list(resnet.children())[:-2])
         self.register_state_dict_post_hook(contiguous_state)
         self.packed_trunk: PackedTrunk | None = None
         if pack_for_cpu and packing_supported():
             PackedTrunk.check_structure(self.trunk)
-            self.packed_trunk = PackedTrunk()
+            self.packed_trunk = PackedTrunk(pack_dtype)
             self.register_load_state_dict_post_hook(drop_packed_plans)
         with torch.no_grad():
             channels, height, width = self.trunk(torch.zeros(1, 3, *image_size)).shape[1:]

@@ -30,6 +30,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from optimus_policy.evaluation.compatibility import check_policy_fits_env
+from optimus_policy.evaluation.overrides import ActingOverrides
 from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
 from optimus_policy.evaluation.report import Summary, markdown, summarise
 from optimus_policy.evaluation.rollout import EpisodeResult
@@ -59,13 +60,7 @@ def resolve_checkpoint(path: Path) -> Path:
     )
 
 
-def load_policy(
-    path: Path,
-    device: str | None,
-    gripper_vote: bool = False,
-    most_likely_mode: bool = False,
-    no_ema: bool = False,
-):
+def load_policy(path: Path, device: str | None, overrides: ActingOverrides | None = None):
     from lerobot.configs import PreTrainedConfig
     from lerobot.policies.factory import get_policy_class, make_pre_post_processors
 
@@ -75,14 +70,7 @@ def load_policy(
     config = PreTrainedConfig.from_pretrained(checkpoint)
     if device is not None:
         config.device = device
-    if gripper_vote:
-        config.gripper_vote_dim = -1  # every Optimus action space ends with the gripper
-    if most_likely_mode:
-        config.most_likely_mode = True
-    if no_ema:
-        if config.ema_decay is None:
-            raise ValueError(f"--no-ema: {checkpoint} was trained without an EMA of its weights.")
-        config.act_with_ema = False
+    (overrides or ActingOverrides()).apply(config, checkpoint)
     policy = get_policy_class(config.type).from_pretrained(checkpoint, config=config)
     policy.eval()
     preprocessor, postprocessor = make_pre_post_processors(
@@ -165,20 +153,16 @@ def evaluate(args: argparse.Namespace) -> dict:
     if args.policy is not None:
         checkpoint = resolve_checkpoint(args.policy)
         selected = check_not_selected_on(checkpoint, args.dataset, problems)
+        overrides = ActingOverrides(
+            args.gripper_vote, args.most_likely_mode, args.no_ema, args.cpu_encoder_dtype
+        )
         policy, preprocessor, postprocessor, config = load_policy(
-            args.policy, args.device, args.gripper_vote, args.most_likely_mode, args.no_ema
+            args.policy, args.device, overrides
         )
         env = make_env(env_id, env_kwargs, args.videos)
         check_policy_fits_env(config.input_features, env.observation_space, env_id)
         spec = PolicyRunnerSpec(
-            args.policy,
-            args.device,
-            args.gripper_vote,
-            args.most_likely_mode,
-            args.no_ema,
-            env_id,
-            env_kwargs,
-            args.videos,
+            args.policy, args.device, overrides, env_id, env_kwargs, args.videos
         )
         local = PolicyRunner(policy, preprocessor, postprocessor, env)
         with rollout_threads(config.device, bool(config.camera_keys)) as threads:
@@ -192,6 +176,8 @@ def evaluate(args: argparse.Namespace) -> dict:
         variant += ", most likely mode" if config.most_likely_mode else ""
         if config.ema_decay is not None:
             variant += f", EMA {config.ema_decay:g}" if config.act_with_ema else ", no EMA"
+        if config.camera_keys and config.cpu_encoder_dtype != "float32":
+            variant += f", {config.cpu_encoder_dtype} CPU trunk"
         averaged = checkpoint / "averaged_from.json"
         if averaged.is_file():  # written by optimus-average
             variant += f", {len(json.loads(averaged.read_text()))} checkpoints averaged"
@@ -203,6 +189,7 @@ def evaluate(args: argparse.Namespace) -> dict:
         report["gripper_vote"] = args.gripper_vote
         report["most_likely_mode"] = config.most_likely_mode
         report["ema_decay"] = config.ema_decay if config.act_with_ema else None
+        report["cpu_encoder_dtype"] = config.cpu_encoder_dtype if config.camera_keys else None
         report["episode_results"] = [
             {
                 "episode": r.episode_index,
@@ -258,6 +245,13 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         "--no-ema",
         action="store_true",
         help="a policy trained with ema_decay acts with its training weights, not the average",
+    )
+    parser.add_argument(
+        "--cpu-encoder-dtype",
+        choices=("float32", "bfloat16"),
+        default=None,
+        help="precision of the packed CPU camera trunks (bfloat16: faster on CPUs with native "
+        "bf16, features within ~1%%); default: the checkpoint's, float32",
     )
     parser.add_argument("--videos", action="store_true", help="mp4 of every first-seed episode")
     parser.add_argument("--device", default=None)

@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from optimus_policy.evaluation.overrides import ActingOverrides
 from optimus_policy.evaluation.rollout import EpisodeResult, run_expert_episode, run_policy_episode
 
 if TYPE_CHECKING:
@@ -59,9 +60,7 @@ class PolicyRunnerSpec:
 
     checkpoint: Path
     device: str | None
-    gripper_vote: bool
-    most_likely_mode: bool
-    no_ema: bool
+    overrides: ActingOverrides
     env_id: str
     env_kwargs: dict = field(default_factory=dict)
     render: bool = False
@@ -70,7 +69,7 @@ class PolicyRunnerSpec:
         from optimus_policy.evaluation.cli import load_policy, make_env
 
         policy, preprocessor, postprocessor, _ = load_policy(
-            self.checkpoint, self.device, self.gripper_vote, self.most_likely_mode, self.no_ema
+            self.checkpoint, self.device, self.overrides
         )
         env = make_env(self.env_id, self.env_kwargs, self.render)
         return PolicyRunner(policy, preprocessor, postprocessor, env)

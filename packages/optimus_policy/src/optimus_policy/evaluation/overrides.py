@@ -1,0 +1,47 @@
+"""How ``optimus-eval`` may change the way a checkpoint acts, without retraining it.
+
+Every override is a field of the policy config that only acting reads; each is applied
+to the checkpoint's saved config before the policy is built, so the rollout workers
+(evaluation/workers) build the same policy as the main process.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class ActingOverrides:
+    """``optimus-eval``'s acting flags (picklable, for the rollout workers)."""
+
+    # Decide the gripper (every Optimus action's last dimension) by the whole predicted
+    # distribution instead of the sampled mode (``gripper_vote_dim``).
+    gripper_vote: bool = False
+    # Act with the highest-weight mode instead of a sampled one (``most_likely_mode``).
+    most_likely_mode: bool = False
+    # A policy trained with an EMA acts with its training weights (``act_with_ema``).
+    no_ema: bool = False
+    # The packed CPU camera trunk's precision (``cpu_encoder_dtype``); None keeps the saved.
+    cpu_encoder_dtype: str | None = None
+
+    def apply(self, config, checkpoint: Path) -> None:
+        """Set the overridden fields of ``config``; raise where one cannot apply."""
+        if self.gripper_vote:
+            config.gripper_vote_dim = -1
+        if self.most_likely_mode:
+            config.most_likely_mode = True
+        if self.no_ema:
+            if config.ema_decay is None:
+                raise ValueError(
+                    f"--no-ema: {checkpoint} was trained without an EMA of its weights."
+                )
+            config.act_with_ema = False
+        if self.cpu_encoder_dtype is not None:
+            if not getattr(config, "camera_keys", None):
+                raise ValueError(
+                    f"--cpu-encoder-dtype: {checkpoint} has no cameras, so no camera trunk "
+                    "to run in another precision."
+                )
+            config.cpu_encoder_dtype = self.cpu_encoder_dtype
+            config.check_cpu_encoder_dtype()

@@ -1,0 +1,52 @@
+"""``optimus-eval``'s acting flags reach the loaded policy (evaluation/overrides)."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from optimus_policy.common.processor import make_optimus_pre_post_processors
+from optimus_policy.evaluation.cli import build_parser, load_policy
+from optimus_policy.evaluation.overrides import ActingOverrides
+
+from .conftest import make_policy
+
+
+def _save_checkpoint(policy, directory) -> None:
+    """A checkpoint as lerobot-train writes it: the policy and its processors."""
+    stats = {
+        "observation.state": {"mean": torch.zeros(9), "std": torch.ones(9)},
+        "observation.environment_state": {"mean": torch.zeros(14), "std": torch.ones(14)},
+        "action": {"mean": torch.zeros(7), "std": torch.ones(7)},
+    }
+    policy.save_pretrained(directory)
+    for processor in make_optimus_pre_post_processors(policy.config, stats):
+        processor.save_pretrained(directory)
+
+
+def test_a_bfloat16_trunk_is_applied_to_a_saved_camera_policy(tmp_path):
+    _save_checkpoint(make_policy(num_layers=1), tmp_path / "camera")
+    policy, _, _, config = load_policy(tmp_path / "camera", "cpu")
+    encoders = policy.transformer.features.encoders.values()
+    assert config.cpu_encoder_dtype == "float32"
+    assert {e.packed_trunk.dtype for e in encoders} == {torch.float32}
+
+    overrides = ActingOverrides(cpu_encoder_dtype="bfloat16")
+    policy, _, _, config = load_policy(tmp_path / "camera", "cpu", overrides)
+    encoders = policy.transformer.features.encoders.values()
+    assert config.cpu_encoder_dtype == "bfloat16"
+    assert {e.packed_trunk.dtype for e in encoders} == {torch.bfloat16}
+
+
+def test_a_trunk_precision_is_refused_for_a_policy_without_cameras(tmp_path):
+    make_policy(preset="lowdim", num_layers=1).save_pretrained(tmp_path / "lowdim")
+    with pytest.raises(ValueError, match="no cameras"):
+        load_policy(tmp_path / "lowdim", "cpu", ActingOverrides(cpu_encoder_dtype="bfloat16"))
+
+
+def test_the_flag_takes_only_the_two_precisions():
+    args = build_parser().parse_args(["--dataset", "d", "--cpu-encoder-dtype", "bfloat16"])
+    assert args.cpu_encoder_dtype == "bfloat16"
+    assert build_parser().parse_args(["--dataset", "d"]).cpu_encoder_dtype is None
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["--dataset", "d", "--cpu-encoder-dtype", "float16"])
