@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
+from optimus_policy.common.packed_trunk import packing_supported
 from optimus_policy.common.processor import make_optimus_pre_post_processors
 from optimus_policy.evaluation.cli import build_parser, load_policy
 from optimus_policy.evaluation.overrides import ActingOverrides
@@ -24,6 +25,7 @@ def _save_checkpoint(policy, directory) -> None:
         processor.save_pretrained(directory)
 
 
+@pytest.mark.skipif(not packing_supported(), reason="PyTorch built without oneDNN")
 def test_a_bfloat16_trunk_is_applied_to_a_saved_camera_policy(tmp_path):
     _save_checkpoint(make_policy(num_layers=1), tmp_path / "camera")
     policy, _, _, config = load_policy(tmp_path / "camera", "cpu")
@@ -38,10 +40,15 @@ def test_a_bfloat16_trunk_is_applied_to_a_saved_camera_policy(tmp_path):
     assert {e.packed_trunk.dtype for e in encoders} == {torch.bfloat16}
 
 
-def test_a_trunk_precision_is_refused_for_a_policy_without_cameras(tmp_path):
+def test_a_trunk_precision_is_refused_where_no_packed_trunk_runs(tmp_path):
+    bf16 = ActingOverrides(cpu_encoder_dtype="bfloat16")
     make_policy(preset="lowdim", num_layers=1).save_pretrained(tmp_path / "lowdim")
     with pytest.raises(ValueError, match="no cameras"):
-        load_policy(tmp_path / "lowdim", "cpu", ActingOverrides(cpu_encoder_dtype="bfloat16"))
+        load_policy(tmp_path / "lowdim", "cpu", bf16)
+    config = make_policy(num_layers=1).config
+    config.device = "cuda"  # set by --device before the overrides apply
+    with pytest.raises(ValueError, match="acts on cuda"):
+        bf16.apply(config, tmp_path / "camera")
 
 
 def test_the_flag_takes_only_the_two_precisions():

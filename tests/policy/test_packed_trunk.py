@@ -195,15 +195,25 @@ def test_a_bfloat16_plan_is_within_bf16_rounding_of_the_float32_trunk():
 
 def test_copies_and_pickles_keep_the_precision():
     encoder = VisualEncoder((76, 76), pack_dtype=torch.bfloat16).eval()
+    images = torch.rand(1, 3, 76, 76)
+    features = _packed_features(encoder, images)
     for clone in (copy.deepcopy(encoder), pickle.loads(pickle.dumps(encoder))):
         assert clone.packed_trunk.dtype == torch.bfloat16 and not clone.packed_trunk._plans
+        torch.testing.assert_close(_packed_features(clone, images), features)
+        (plan,) = clone.packed_trunk._plans.values()
+        assert plan.stem.weight.dtype == torch.bfloat16
 
 
-def test_other_precisions_are_refused():
+def test_other_precisions_are_refused(monkeypatch):
     with pytest.raises(ValueError, match="float32 or bfloat16"):
         PackedTrunk(torch.float16)
     with pytest.raises(ValueError, match="cpu_encoder_dtype"):
         VisualEncoder((76, 76), pack_for_cpu=False, pack_dtype=torch.bfloat16)
+    # A PyTorch without oneDNN has no packed plan to run in bf16: refused, not run in float32.
+    monkeypatch.setattr("optimus_policy.common.vision.packing_supported", lambda: False)
+    with pytest.raises(ValueError, match="oneDNN"):
+        VisualEncoder((76, 76), pack_dtype=torch.bfloat16)
+    assert VisualEncoder((76, 76)).packed_trunk is None  # float32 falls back to eager
 
 
 def test_the_policy_config_sets_the_trunks_precision():

@@ -1,4 +1,4 @@
-"""What this CPU can do fast, for the choices that depend on it (training and acting dtype)."""
+"""What this CPU can do fast: ``--dtype auto``'s training precision, and acting in bf16."""
 
 from __future__ import annotations
 

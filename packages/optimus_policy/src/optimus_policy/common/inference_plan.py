@@ -4,7 +4,8 @@ A plan re-lays a module's weights out once for fast batch-one inference on a CPU
 things make that safe, and both live here:
 
 - :func:`plan_applies`: a plan stands in for its module only where it gives the same
-  outputs: eval mode, no autograd, float32 on the CPU, not under ``torch.compile`` (whose
+  outputs (up to the precision it was asked to run in: the camera trunk's opt-in bf16):
+  eval mode, no autograd, float32 inputs on the CPU, not under ``torch.compile`` (whose
   own weight freezing packs the graph) or autocast (whose dtype the plan would ignore).
 - :class:`PlanCache`: plans are built per input shape on first use and dropped as soon as
   any parameter or buffer of the module changes (:class:`WeightSnapshot`), so that a plan
@@ -21,7 +22,7 @@ from torch import nn
 
 
 def plan_applies(module: nn.Module, inputs: torch.Tensor, weight: torch.Tensor) -> bool:
-    """Whether a float32 CPU inference plan of ``module`` may run on ``inputs``.
+    """Whether a CPU inference plan of ``module`` may run on ``inputs`` (float32 tensors).
 
     ``weight`` is one of the module's weights: it tells where the module lives.
     """

@@ -16,7 +16,8 @@ camera in 6.1 ms against 9.1 ms for the channels_last eager trunk;
 PyTorch has no public eager API for pre-packed oneDNN convolutions (TorchScript's
 ``optimize_for_inference`` is deprecated and took 9.3 ms in that probe), so this uses the
 ``torch.ops.mkldnn`` operators that Inductor itself emits; :func:`packing_supported`
-says whether this build has them. Outputs match the eager trunk to float32 rounding.
+says whether this build has them. A float32 plan's outputs match the eager trunk's to
+float32 rounding.
 
 The plan is only for acting: :class:`~optimus_policy.common.vision.VisualEncoder` uses
 it in eval mode with gradients off, and falls back to the eager trunk otherwise. Weights
@@ -175,7 +176,7 @@ class PackedTrunk(PlanCache[_Plan]):
         return {"dtype": self.dtype}
 
     def __setstate__(self, state: dict) -> None:
-        self.__init__(state["dtype"])
+        self.__init__(state.get("dtype", torch.float32))  # pickles from before bf16
 
     @staticmethod
     def check_structure(trunk: nn.Sequential) -> None:

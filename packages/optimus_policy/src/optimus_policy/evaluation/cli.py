@@ -171,12 +171,15 @@ def evaluate(args: argparse.Namespace) -> dict:
         report["videos"] += _write_videos(results, args.out / "videos", config.type)
         env.close()
         report["torch_threads"] = threads
+        # Only CPU rollouts of camera policies run the packed trunk whose precision this is.
+        on_cpu = config.device is not None and str(config.device).startswith("cpu")
+        cpu_trunk_dtype = config.cpu_encoder_dtype if config.camera_keys and on_cpu else None
         variant = ", all steps" if getattr(config, "supervise_all_steps", False) else ""
         variant += ", gripper vote" if args.gripper_vote else ""
         variant += ", most likely mode" if config.most_likely_mode else ""
         if config.ema_decay is not None:
             variant += f", EMA {config.ema_decay:g}" if config.act_with_ema else ", no EMA"
-        if config.camera_keys and config.cpu_encoder_dtype != "float32":
+        if cpu_trunk_dtype not in (None, "float32"):
             variant += f", {config.cpu_encoder_dtype} CPU trunk"
         averaged = checkpoint / "averaged_from.json"
         if averaged.is_file():  # written by optimus-average
@@ -189,7 +192,7 @@ def evaluate(args: argparse.Namespace) -> dict:
         report["gripper_vote"] = args.gripper_vote
         report["most_likely_mode"] = config.most_likely_mode
         report["ema_decay"] = config.ema_decay if config.act_with_ema else None
-        report["cpu_encoder_dtype"] = config.cpu_encoder_dtype if config.camera_keys else None
+        report["cpu_encoder_dtype"] = cpu_trunk_dtype
         report["episode_results"] = [
             {
                 "episode": r.episode_index,

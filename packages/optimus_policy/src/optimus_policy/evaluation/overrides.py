@@ -7,8 +7,11 @@ to the checkpoint's saved config before the policy is built, so the rollout work
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
+
+from optimus_policy.common.cpu_features import native_bf16_supported
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,18 @@ class ActingOverrides:
                 raise ValueError(
                     f"--cpu-encoder-dtype: {checkpoint} has no cameras, so no camera trunk "
                     "to run in another precision."
+                )
+            if not str(config.device).startswith("cpu"):
+                raise ValueError(
+                    f"--cpu-encoder-dtype sets the packed CPU trunk's precision, but this "
+                    f"policy acts on {config.device}; drop the flag or pass --device cpu."
+                )
+            if self.cpu_encoder_dtype == "bfloat16" and not native_bf16_supported():
+                warnings.warn(
+                    "--cpu-encoder-dtype bfloat16: this CPU has no native bf16 products "
+                    "(AVX-512-BF16 or AMX), so oneDNN emulates them, likely slower than "
+                    "float32.",
+                    stacklevel=2,
                 )
             config.cpu_encoder_dtype = self.cpu_encoder_dtype
             config.check_cpu_encoder_dtype()
