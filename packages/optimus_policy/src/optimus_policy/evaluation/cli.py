@@ -172,7 +172,7 @@ def evaluate(args: argparse.Namespace) -> dict:
         env.close()
         report["torch_threads"] = threads
         # Only CPU rollouts of camera policies run the packed trunk whose precision this is.
-        on_cpu = config.device is not None and str(config.device).startswith("cpu")
+        on_cpu = str(config.device).startswith("cpu")
         cpu_trunk_dtype = config.cpu_encoder_dtype if config.camera_keys and on_cpu else None
         variant = ", all steps" if getattr(config, "supervise_all_steps", False) else ""
         variant += ", gripper vote" if args.gripper_vote else ""
@@ -180,7 +180,7 @@ def evaluate(args: argparse.Namespace) -> dict:
         if config.ema_decay is not None:
             variant += f", EMA {config.ema_decay:g}" if config.act_with_ema else ", no EMA"
         if cpu_trunk_dtype not in (None, "float32"):
-            variant += f", {config.cpu_encoder_dtype} CPU trunk"
+            variant += f", {cpu_trunk_dtype} CPU trunk"
         averaged = checkpoint / "averaged_from.json"
         if averaged.is_file():  # written by optimus-average
             variant += f", {len(json.loads(averaged.read_text()))} checkpoints averaged"
