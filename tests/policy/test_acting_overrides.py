@@ -57,3 +57,28 @@ def test_the_flag_takes_only_the_two_precisions():
     assert build_parser().parse_args(["--dataset", "d"]).cpu_encoder_dtype is None
     with pytest.raises(SystemExit):
         build_parser().parse_args(["--dataset", "d", "--cpu-encoder-dtype", "float16"])
+
+
+def test_a_bfloat16_transformer_is_applied_to_a_saved_policy(tmp_path):
+    _save_checkpoint(make_policy(preset="lowdim", num_layers=1), tmp_path / "lowdim")
+    policy, _, _, config = load_policy(tmp_path / "lowdim", "cpu")
+    assert policy.transformer.packed_gpt.dtype == torch.float32
+    overrides = ActingOverrides(cpu_transformer_dtype="bfloat16")
+    policy, _, _, config = load_policy(tmp_path / "lowdim", "cpu", overrides)
+    assert config.cpu_transformer_dtype == "bfloat16"
+    assert policy.transformer.packed_gpt.dtype == torch.bfloat16
+
+
+def test_a_transformer_precision_is_refused_where_no_packed_transformer_runs(tmp_path):
+    bf16 = ActingOverrides(cpu_transformer_dtype="bfloat16")
+    make_policy("optimus_bc_mlp", preset="lowdim").save_pretrained(tmp_path / "mlp")
+    with pytest.raises(ValueError, match="no transformer"):
+        load_policy(tmp_path / "mlp", "cpu", bf16)
+    config = make_policy(preset="lowdim", num_layers=1).config
+    config.device = "cuda"
+    with pytest.raises(ValueError, match="acts on cuda"):
+        bf16.apply(config, tmp_path / "lowdim")
+    args = build_parser().parse_args(["--dataset", "d", "--cpu-transformer-dtype", "bfloat16"])
+    assert args.cpu_transformer_dtype == "bfloat16"
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["--dataset", "d", "--cpu-transformer-dtype", "float16"])

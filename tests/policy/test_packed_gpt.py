@@ -1,7 +1,8 @@
 """The CPU inference plan of the transformer (common/packed_gpt).
 
-Its newest-position output must equal the eager stack's, it must run only where it is
-valid (eval, no gradients), and it must never act with stale weights.
+Its newest-position output must equal the eager stack's (in bf16: the eager stack's under
+CPU autocast, as it trains), it must run only where it is valid (eval, no gradients), and
+it must never act with stale weights.
 """
 
 from __future__ import annotations
@@ -83,15 +84,40 @@ def test_weights_changed_in_place_reassigned_or_loaded_are_repacked():
         torch.testing.assert_close(after, _eager_last(gpt, x), atol=1e-5, rtol=1e-4)
 
 
-def test_copies_and_pickles_start_empty_and_match():
-    gpt, packed = _gpt(), PackedGPT()
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("shape", [(1, 8, 64), (2, 8, 64), (1, 1, 64)])
+def test_a_bfloat16_plan_computes_what_autocast_trains(shape, threads):
+    """The bf16 plan is the eager stack under CPU bf16 autocast (which the bf16 training
+    runs use), on float32 inputs and outputs: not float32's outputs, but near them."""
+    torch.set_num_threads(threads)
+    gpt = _gpt()
+    x = torch.randn(*shape, generator=torch.Generator().manual_seed(1))
+    with torch.inference_mode():
+        got = PackedGPT(torch.bfloat16)(gpt, x)
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            autocast = gpt(x)[:, -1].float()
+    assert got.dtype == torch.float32
+    torch.testing.assert_close(got, autocast)
+    exact = _eager_last(gpt, x)
+    error = (got - exact).pow(2).mean().sqrt() / exact.pow(2).mean().sqrt()
+    assert 0 < error < 0.02
+
+
+def test_a_plan_runs_in_float32_or_bfloat16_only():
+    with pytest.raises(ValueError, match="float32 or bfloat16"):
+        PackedGPT(torch.float16)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.bfloat16])
+def test_copies_and_pickles_start_empty_and_match(dtype):
+    gpt, packed = _gpt(), PackedGPT(dtype)
     x = torch.randn(1, 8, 64)
     with torch.inference_mode():
         expected = packed(gpt, x)
     for clone in (copy.deepcopy(packed), pickle.loads(pickle.dumps(packed))):
-        assert not clone._plans
+        assert not clone._plans and clone.dtype == dtype
         with torch.inference_mode():
-            torch.testing.assert_close(clone(gpt, x), expected)
+            torch.testing.assert_close(clone(gpt, x), expected, atol=0, rtol=0)
 
 
 def test_the_policy_acts_through_the_plan_only_in_eval_without_gradients():
@@ -143,3 +169,20 @@ def test_the_plan_can_be_turned_off():
     policy, frame = lowdim_rollout_policy("optimus_transformer_gmm", pack_cpu_transformer=False)
     assert policy.transformer.packed_gpt is None
     policy.select_action(frame)
+
+
+def test_the_config_builds_a_bfloat16_plan_where_there_is_a_transformer():
+    policy, frame = lowdim_rollout_policy(
+        "optimus_transformer_gmm", cpu_transformer_dtype="bfloat16"
+    )
+    assert policy.transformer.packed_gpt.dtype == torch.bfloat16
+    policy.select_action(frame)
+    with pytest.raises(ValueError, match="packed CPU transformer only"):
+        lowdim_rollout_policy(
+            "optimus_transformer_gmm", cpu_transformer_dtype="bfloat16", pack_cpu_transformer=False
+        )
+    with pytest.raises(ValueError, match="float32 or bfloat16"):
+        lowdim_rollout_policy("optimus_bet", cpu_transformer_dtype="float16")
+    for kind in ("optimus_bc_mlp", "optimus_bc_rnn"):
+        with pytest.raises(ValueError, match="has no transformer"):
+            lowdim_rollout_policy(kind, cpu_transformer_dtype="bfloat16")

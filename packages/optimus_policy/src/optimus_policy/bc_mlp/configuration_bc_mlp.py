@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from lerobot.configs import PreTrainedConfig
 
@@ -16,6 +17,8 @@ class OptimusBCMLPConfig(OptimusPolicyConfig):
 
     The preset's transformer fields are unused; its inputs apply.
     """
+
+    uses_observation_transformer: ClassVar[bool] = False
 
     hidden_dims: list[int] = field(default_factory=lambda: [1024, 1024])
 

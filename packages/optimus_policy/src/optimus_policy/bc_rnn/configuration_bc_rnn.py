@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from lerobot.configs import PreTrainedConfig
 
@@ -20,6 +21,8 @@ class OptimusBCRNNConfig(OptimusPolicyConfig):
     sequence length it was trained on; ``rollout_hidden_reset=None`` carries it through
     the whole episode instead.
     """
+
+    uses_observation_transformer: ClassVar[bool] = False
 
     rnn_hidden_dim: int = 1000
     rnn_layers: int = 2

@@ -24,6 +24,7 @@ AdamW (``optimus_adamw``, :mod:`optimus_policy.common.optimizer`), the same upda
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from lerobot.configs import NormalizationMode, PreTrainedConfig
 from lerobot.configs.types import FeatureType
@@ -52,6 +53,10 @@ PRESETS: dict[str, Preset] = {
 @dataclass
 class OptimusPolicyConfig(PreTrainedConfig):
     """Fields shared by the Optimus policies; subclasses register a policy type."""
+
+    # Whether the policy runs the observation transformer (common/transformer), whose
+    # fields (layers, heads, its CPU plan) otherwise go unused.
+    uses_observation_transformer: ClassVar[bool] = True
 
     preset: str = "30M"
     # None = take the preset's value.
@@ -97,6 +102,11 @@ class OptimusPolicyConfig(PreTrainedConfig):
     # one thread its products run on weights pre-packed for MKL (common/packed_gpt): the
     # same outputs, faster.
     pack_cpu_transformer: bool = True
+    # The precision of that plan's products: "bfloat16" rounds the transformer's weights
+    # to bf16 and runs its linears and attention in bf16, LayerNorms and the residual
+    # stream in float32, as CPU autocast trains them (README, Policies). Faster on a CPU
+    # with native bf16; float32 (the eager stack's outputs to rounding) is the default.
+    cpu_transformer_dtype: str = "float32"
     # Autocast precision of training (LeRobot's Accelerator reads it): "bfloat16" /
     # "float16" / "float32"; None picks bfloat16 on CUDA, float32 elsewhere. bfloat16 pays
     # on a CPU with AVX-512-BF16 too (README); the GMM head stays float32 either way.
@@ -140,7 +150,7 @@ class OptimusPolicyConfig(PreTrainedConfig):
             self.dtype = "bfloat16" if str(self.device).startswith("cuda") else "float32"
         if self.dtype not in ("bfloat16", "float16", "float32"):
             raise ValueError(f"dtype must be bfloat16, float16 or float32, got {self.dtype!r}.")
-        self.check_cpu_encoder_dtype()
+        self.check_cpu_dtypes()
         if not self.normalization_std_floor > 0:
             raise ValueError("normalization_std_floor must be positive.")
         if self.ema_decay is not None and not 0.0 < self.ema_decay < 1.0:
@@ -155,16 +165,30 @@ class OptimusPolicyConfig(PreTrainedConfig):
                 f"gripper_vote_dim must be an int or None, got {self.gripper_vote_dim!r}."
             )
 
-    def check_cpu_encoder_dtype(self) -> None:
-        if self.cpu_encoder_dtype not in ("float32", "bfloat16"):
-            raise ValueError(
-                f"cpu_encoder_dtype must be float32 or bfloat16, got {self.cpu_encoder_dtype!r}."
-            )
-        if self.cpu_encoder_dtype != "float32" and not self.pack_cpu_encoders:
-            raise ValueError(
-                "cpu_encoder_dtype applies to the packed CPU trunk only; set "
-                "pack_cpu_encoders=True or leave cpu_encoder_dtype at float32."
-            )
+    def check_cpu_dtypes(self) -> None:
+        """Raise unless each packed CPU plan's precision is valid and its plan runs."""
+        plans = (
+            ("cpu_encoder_dtype", "pack_cpu_encoders", "trunk", True),
+            (
+                "cpu_transformer_dtype",
+                "pack_cpu_transformer",
+                "transformer",
+                self.uses_observation_transformer,
+            ),
+        )
+        for name, pack_flag, plan, exists in plans:
+            value = getattr(self, name)
+            if value not in ("float32", "bfloat16"):
+                raise ValueError(f"{name} must be float32 or bfloat16, got {value!r}.")
+            if value == "float32":
+                continue
+            if not exists:
+                raise ValueError(f"{name}: {self.type} has no {plan}; leave {name} at float32.")
+            if not getattr(self, pack_flag):
+                raise ValueError(
+                    f"{name} applies to the packed CPU {plan} only; set {pack_flag}=True "
+                    f"or leave {name} at float32."
+                )
 
     # --- inputs ---------------------------------------------------------------------------
     @property

@@ -4,13 +4,13 @@ A plan re-lays a module's weights out once for fast batch-one inference on a CPU
 things make that safe, and both live here:
 
 - :func:`plan_applies`: a plan stands in for its module only where it gives the same
-  outputs (up to the precision it was asked to run in: the camera trunk's opt-in bf16):
+  outputs (up to the precision it was asked to run in: the opt-in bf16 of either plan):
   eval mode, no autograd, float32 inputs on the CPU, not under ``torch.compile`` (whose
   own weight freezing packs the graph) or autocast (whose dtype the plan would ignore).
 - :class:`PlanCache`: plans are built per input shape on first use and dropped as soon as
   any parameter or buffer of the module changes (:class:`WeightSnapshot`), so that a plan
   never acts with stale weights. Copies and pickles start empty, since a plan's tensors
-  belong to the module it was built from.
+  belong to the module it was built from, and keep the precision the plans run in.
 """
 
 from __future__ import annotations
@@ -71,14 +71,19 @@ class PlanCache[Plan]:
     """Plans of one module keyed by input shape, rebuilt whenever the module's weights change.
 
     The module is passed at every call rather than held, so that copies of the owning
-    module bring their own weights.
+    module bring their own weights. ``dtype`` is the precision the plans compute in
+    (float32, or bfloat16 on request); their inputs and outputs stay float32.
     """
 
     #: Shapes kept packed at once: the cached rollout (one frame) and the naive one (the
     #: whole window) alternate in the latency benchmark.
     max_plans = 4
+    dtypes = (torch.float32, torch.bfloat16)
 
-    def __init__(self) -> None:
+    def __init__(self, dtype: torch.dtype = torch.float32) -> None:
+        if dtype not in self.dtypes:
+            raise ValueError(f"{type(self).__name__} runs in float32 or bfloat16, not {dtype}.")
+        self.dtype = dtype
         self._plans: dict[Hashable, Plan] = {}
         self._snapshot: WeightSnapshot | None = None
 
@@ -101,10 +106,10 @@ class PlanCache[Plan]:
         return plan
 
     def __deepcopy__(self, memo) -> PlanCache:
-        return type(self)()
+        return type(self)(self.dtype)
 
     def __getstate__(self) -> dict:
-        return {}
+        return {"dtype": self.dtype}
 
     def __setstate__(self, state: dict) -> None:
-        self.__init__()
+        self.__init__(state.get("dtype", torch.float32))  # pickles from before bf16

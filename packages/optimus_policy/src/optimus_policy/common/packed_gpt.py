@@ -18,6 +18,14 @@ on more threads, stay eager; the plan is keyed by the thread count. PyTorch has 
 eager API for the packed operators; :func:`mkl_packing_supported` says whether this build
 has them. Outputs match the eager stack to float32 rounding.
 
+With ``dtype=torch.bfloat16`` (the config's ``cpu_transformer_dtype``) every product runs
+on weights rounded to bf16 once, as CPU autocast runs them in training: linears and
+attention in bf16, LayerNorms and the residual stream in float32. MKL's packed operators
+are float32-only, so these products go through ``F.linear`` (oneDNN). A rollout streams
+every weight of the stack once per step, and at 8 rows the products are bound by that
+traffic: in a probe on the 2-core AMD EPYC (AVX-512-BF16), 24 distinct 1024 x 256 products
+on one thread took half the time in bf16 that they took packed in float32.
+
 The plan is only for acting (:func:`~optimus_policy.common.inference_plan.plan_applies`);
 :class:`PackedGPT` rebuilds it whenever a weight changes. ``benchmarks/policy_latency.py``
 times rollouts with and without it.
@@ -49,11 +57,16 @@ def mkl_packing_supported() -> bool:
     return True
 
 
-def _packed_linear(linear: nn.Linear, rows: int, pack: bool) -> LinearFn:
-    """``linear`` for ``(rows, in)`` inputs; with ``pack``, multi-row products run on a
-    weight pre-packed for that row count."""
+def _packed_linear(linear: nn.Linear, rows: int, pack: bool, dtype: torch.dtype) -> LinearFn:
+    """``linear`` for ``(rows, in)`` inputs; with ``pack``, multi-row float32 products run
+    on a weight pre-packed for that row count. A ``dtype`` other than float32 rounds the
+    weights to it and returns its outputs in it, as autocast does."""
     weight = linear.weight.detach()
     bias = None if linear.bias is None else linear.bias.detach()
+    if dtype != torch.float32:
+        weight = weight.to(dtype)
+        bias = None if bias is None else bias.to(dtype)
+        return lambda x: F.linear(x.to(dtype), weight, bias)
     if not pack or rows == 1:
         return lambda x: F.linear(x, weight, bias)
     packed = torch.ops.mkl._mkl_reorder_linear_weight(weight, rows)
@@ -67,15 +80,17 @@ def _layer_norm(norm: nn.LayerNorm, x: torch.Tensor) -> torch.Tensor:
 class _BlockPlan:
     """One pre-LN block on ``(B, T, D)`` tokens; the last block returns position T only."""
 
-    def __init__(self, block: Block, batch: int, length: int, last: bool, pack: bool) -> None:
+    def __init__(
+        self, block: Block, batch: int, length: int, last: bool, pack: bool, dtype: torch.dtype
+    ) -> None:
         self.block = block
         self.heads = block.attention.heads
         self.last = last
         rows = batch if last else batch * length
-        self.qkv = _packed_linear(block.attention.qkv, batch * length, pack)
-        self.out = _packed_linear(block.attention.out, rows, pack)
-        self.expand = _packed_linear(block.mlp[0], rows, pack)
-        self.contract = _packed_linear(block.mlp[2], rows, pack)
+        self.qkv = _packed_linear(block.attention.qkv, batch * length, pack, dtype)
+        self.out = _packed_linear(block.attention.out, rows, pack, dtype)
+        self.expand = _packed_linear(block.mlp[0], rows, pack, dtype)
+        self.contract = _packed_linear(block.mlp[2], rows, pack, dtype)
 
     def __call__(self, x: torch.Tensor) -> torch.Tensor:
         batch, length, dim = x.shape
@@ -90,16 +105,17 @@ class _BlockPlan:
         else:
             y = F.scaled_dot_product_attention(q, k, v, is_causal=True)
             x = x.reshape(batch * length, dim)
+        # In bf16 the products' outputs are bf16 and these sums promote back to float32.
         x = x + self.out(y.transpose(1, 2).reshape(x.shape))
         x = x + self.contract(F.gelu(self.expand(_layer_norm(block.norm_mlp, x))))
         return x if self.last else x.view(batch, length, dim)
 
 
 class _GPTPlan:
-    def __init__(self, gpt: GPT, batch: int, length: int, pack: bool) -> None:
+    def __init__(self, gpt: GPT, batch: int, length: int, pack: bool, dtype: torch.dtype) -> None:
         count = len(gpt.blocks)
         self.blocks = [
-            _BlockPlan(block, batch, length, i == count - 1, pack)
+            _BlockPlan(block, batch, length, i == count - 1, pack, dtype)
             for i, block in enumerate(gpt.blocks)
         ]
         self.norm = gpt.norm
@@ -112,15 +128,18 @@ class _GPTPlan:
 
 class PackedGPT(PlanCache[_GPTPlan]):
     """``gpt(x)[:, -1]`` for ``(B, T, D)`` tokens, through a plan per ``(B, T)`` and
-    CPU thread count. ``pack`` = False keeps every product eager (for comparisons)."""
+    CPU thread count. ``pack`` = False keeps every float32 product eager (for
+    comparisons); ``dtype`` is the products' precision (float32 or bfloat16)."""
 
-    def __init__(self) -> None:
-        super().__init__()
+    def __init__(self, dtype: torch.dtype = torch.float32) -> None:
+        super().__init__(dtype)
         self.pack = mkl_packing_supported()
 
     def __call__(self, gpt: GPT, x: torch.Tensor) -> torch.Tensor:
         batch, length, _ = x.shape
         threads = torch.get_num_threads()
         pack = self.pack and threads == 1
-        plan = self.plan(gpt, (batch, length, threads), lambda: _GPTPlan(gpt, batch, length, pack))
+        plan = self.plan(
+            gpt, (batch, length, threads), lambda: _GPTPlan(gpt, batch, length, pack, self.dtype)
+        )
         return plan(x.contiguous())

@@ -161,23 +161,6 @@ class PackedTrunk(PlanCache[_Plan]):
     empty (packed oneDNN tensors have no storage to copy) and keep the precision.
     """
 
-    dtypes = (torch.float32, torch.bfloat16)
-
-    def __init__(self, dtype: torch.dtype = torch.float32) -> None:
-        if dtype not in self.dtypes:
-            raise ValueError(f"PackedTrunk runs in float32 or bfloat16, not {dtype}.")
-        super().__init__()
-        self.dtype = dtype
-
-    def __deepcopy__(self, memo) -> PackedTrunk:
-        return type(self)(self.dtype)
-
-    def __getstate__(self) -> dict:
-        return {"dtype": self.dtype}
-
-    def __setstate__(self, state: dict) -> None:
-        self.__init__(state.get("dtype", torch.float32))  # pickles from before bf16
-
     @staticmethod
     def check_structure(trunk: nn.Sequential) -> None:
         """Raise if ``trunk`` is not the torchvision ResNet layout the plan folds."""

@@ -32,7 +32,11 @@ class ObservationTransformer(nn.Module):
         self.norm = nn.LayerNorm(dim)
         self.dropout = nn.Dropout(config.dropout)
         self.gpt = GPT(dim, config.num_layers, config.num_heads, config.dropout)
-        self.packed_gpt = PackedGPT() if config.pack_cpu_transformer else None
+        self.packed_gpt = (
+            PackedGPT(getattr(torch, config.cpu_transformer_dtype))
+            if config.pack_cpu_transformer
+            else None
+        )
         for part in (self.token, self.norm, self.gpt):
             init_gpt_weights(part)
 

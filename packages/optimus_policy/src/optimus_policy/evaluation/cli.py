@@ -154,7 +154,11 @@ def evaluate(args: argparse.Namespace) -> dict:
         checkpoint = resolve_checkpoint(args.policy)
         selected = check_not_selected_on(checkpoint, args.dataset, problems)
         overrides = ActingOverrides(
-            args.gripper_vote, args.most_likely_mode, args.no_ema, args.cpu_encoder_dtype
+            args.gripper_vote,
+            args.most_likely_mode,
+            args.no_ema,
+            args.cpu_encoder_dtype,
+            args.cpu_transformer_dtype,
         )
         policy, preprocessor, postprocessor, config = load_policy(
             args.policy, args.device, overrides
@@ -174,6 +178,8 @@ def evaluate(args: argparse.Namespace) -> dict:
         # Only CPU rollouts of camera policies run the packed trunk whose precision this is.
         on_cpu = str(config.device).startswith("cpu")
         cpu_trunk_dtype = config.cpu_encoder_dtype if config.camera_keys and on_cpu else None
+        uses_plan = config.uses_observation_transformer and config.pack_cpu_transformer
+        cpu_transformer_dtype = config.cpu_transformer_dtype if uses_plan and on_cpu else None
         variant = ", all steps" if getattr(config, "supervise_all_steps", False) else ""
         variant += ", gripper vote" if args.gripper_vote else ""
         variant += ", most likely mode" if config.most_likely_mode else ""
@@ -181,6 +187,8 @@ def evaluate(args: argparse.Namespace) -> dict:
             variant += f", EMA {config.ema_decay:g}" if config.act_with_ema else ", no EMA"
         if cpu_trunk_dtype not in (None, "float32"):
             variant += f", {cpu_trunk_dtype} CPU trunk"
+        if cpu_transformer_dtype not in (None, "float32"):
+            variant += f", {cpu_transformer_dtype} CPU transformer"
         averaged = checkpoint / "averaged_from.json"
         if averaged.is_file():  # written by optimus-average
             variant += f", {len(json.loads(averaged.read_text()))} checkpoints averaged"
@@ -193,6 +201,7 @@ def evaluate(args: argparse.Namespace) -> dict:
         report["most_likely_mode"] = config.most_likely_mode
         report["ema_decay"] = config.ema_decay if config.act_with_ema else None
         report["cpu_encoder_dtype"] = cpu_trunk_dtype
+        report["cpu_transformer_dtype"] = cpu_transformer_dtype
         report["episode_results"] = [
             {
                 "episode": r.episode_index,
@@ -255,6 +264,13 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         default=None,
         help="precision of the packed CPU camera trunks (bfloat16: faster on CPUs with native "
         "bf16, features within ~1%%); default: the checkpoint's, float32",
+    )
+    parser.add_argument(
+        "--cpu-transformer-dtype",
+        choices=("float32", "bfloat16"),
+        default=None,
+        help="precision of the packed CPU transformer's products (bfloat16: as CPU autocast "
+        "trains them, faster on CPUs with native bf16); default: the checkpoint's, float32",
     )
     parser.add_argument("--videos", action="store_true", help="mp4 of every first-seed episode")
     parser.add_argument("--device", default=None)

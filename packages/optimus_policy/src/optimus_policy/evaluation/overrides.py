@@ -27,6 +27,8 @@ class ActingOverrides:
     no_ema: bool = False
     # The packed CPU camera trunk's precision (``cpu_encoder_dtype``); None keeps the saved.
     cpu_encoder_dtype: str | None = None
+    # The packed CPU transformer's precision (``cpu_transformer_dtype``); None keeps the saved.
+    cpu_transformer_dtype: str | None = None
 
     def apply(self, config, checkpoint: Path) -> None:
         """Set the overridden fields of ``config``; raise where one cannot apply."""
@@ -46,17 +48,31 @@ class ActingOverrides:
                     f"--cpu-encoder-dtype: {checkpoint} has no cameras, so no camera trunk "
                     "to run in another precision."
                 )
-            if not str(config.device).startswith("cpu"):
-                raise ValueError(
-                    f"--cpu-encoder-dtype sets the packed CPU trunk's precision, but this "
-                    f"policy acts on {config.device}; drop the flag or pass --device cpu."
-                )
-            if self.cpu_encoder_dtype == "bfloat16" and not native_bf16_supported():
-                warnings.warn(
-                    "--cpu-encoder-dtype bfloat16: this CPU has no native bf16 products "
-                    "(AVX-512-BF16 or AMX), so oneDNN emulates them, likely slower than "
-                    "float32.",
-                    stacklevel=2,
-                )
+            _check_cpu_precision("--cpu-encoder-dtype", "trunk", self.cpu_encoder_dtype, config)
             config.cpu_encoder_dtype = self.cpu_encoder_dtype
-            config.check_cpu_encoder_dtype()
+        if self.cpu_transformer_dtype is not None:
+            if not config.uses_observation_transformer:
+                raise ValueError(
+                    f"--cpu-transformer-dtype: {checkpoint} is a {config.type}, which has no "
+                    "transformer to run in another precision."
+                )
+            _check_cpu_precision(
+                "--cpu-transformer-dtype", "transformer", self.cpu_transformer_dtype, config
+            )
+            config.cpu_transformer_dtype = self.cpu_transformer_dtype
+        config.check_cpu_dtypes()
+
+
+def _check_cpu_precision(flag: str, plan: str, dtype: str, config) -> None:
+    """Raise unless the policy acts on the CPU; warn where bf16 would be emulated."""
+    if not str(config.device).startswith("cpu"):
+        raise ValueError(
+            f"{flag} sets the packed CPU {plan}'s precision, but this policy acts on "
+            f"{config.device}; drop the flag or pass --device cpu."
+        )
+    if dtype == "bfloat16" and not native_bf16_supported():
+        warnings.warn(
+            f"{flag} bfloat16: this CPU has no native bf16 products (AVX-512-BF16 or AMX), "
+            "so oneDNN emulates them, likely slower than float32.",
+            stacklevel=3,
+        )
