@@ -56,6 +56,7 @@ class Variant:
     threads: int
     packed_transformer: bool = True
     trunk_dtype: str = "float32"  # the packed trunk's precision (cpu_encoder_dtype)
+    transformer_dtype: str = "float32"  # the packed transformer's (cpu_transformer_dtype)
 
 
 def _features(cameras: bool) -> dict[str, PolicyFeature]:
@@ -67,14 +68,7 @@ def _features(cameras: bool) -> dict[str, PolicyFeature]:
     return features
 
 
-def _policy(
-    preset: str,
-    device: str,
-    cached: bool,
-    packed_trunk: bool = True,
-    packed_transformer: bool = True,
-    trunk_dtype: str = "float32",
-):
+def _policy(preset: str, device: str, variant: Variant):
     from optimus_policy.transformer_gmm.configuration_transformer_gmm import (
         OptimusTransformerGMMConfig,
     )
@@ -83,10 +77,11 @@ def _policy(
     config = OptimusTransformerGMMConfig(
         preset=preset,
         device=device,
-        cache_rollout_tokens=cached,
-        pack_cpu_encoders=packed_trunk,
-        pack_cpu_transformer=packed_transformer,
-        cpu_encoder_dtype=trunk_dtype,
+        cache_rollout_tokens=variant.cached,
+        pack_cpu_encoders=variant.packed_trunk,
+        pack_cpu_transformer=variant.packed_transformer,
+        cpu_encoder_dtype=variant.trunk_dtype,
+        cpu_transformer_dtype=variant.transformer_dtype,
         input_features=_features(preset != "lowdim"),
         output_features={"action": PolicyFeature(FeatureType.ACTION, (7,))},
     )
@@ -174,6 +169,20 @@ def trunk_feature_error(policy, reference) -> float:
     return max(errors)
 
 
+def transformer_output_error(policy, reference) -> float:
+    """The relative RMS difference between two policies' newest transformer outputs.
+
+    Both hold the same weights and get the same window of random tokens, each through its
+    own packed plan, so this is the transformer precision's effect alone.
+    """
+    generator = torch.Generator().manual_seed(2)
+    tokens = torch.randn(1, 8, reference.transformer.token.out_features, generator=generator)
+    with torch.inference_mode():
+        got = policy.transformer.last_output(tokens)
+        want = reference.transformer.last_output(tokens)
+    return float((got - want).pow(2).mean().sqrt() / want.pow(2).mean().sqrt())
+
+
 def _peer_ratios(by_name: dict, peer: str) -> dict[str, float]:
     """Per preset, the median of ``"<preset> cached, <peer>"`` over ``"<preset> cached"``."""
     return {
@@ -206,10 +215,16 @@ def main() -> int:
         variants = {f"{preset} cached": Variant(True, True, threads)}
         if args.device == "cpu":
             variants[f"{preset} cached, eager transformer"] = Variant(True, True, threads, False)
+            variants[f"{preset} cached, bf16 transformer"] = Variant(
+                True, True, threads, transformer_dtype="bfloat16"
+            )
         if cameras and args.device == "cpu":
             variants[f"{preset} cached, eager trunk"] = Variant(True, False, threads)
             variants[f"{preset} cached, bf16 trunk"] = Variant(
                 True, True, threads, trunk_dtype="bfloat16"
+            )
+            variants[f"{preset} cached, bf16 trunk + transformer"] = Variant(
+                True, True, threads, trunk_dtype="bfloat16", transformer_dtype="bfloat16"
             )
         if threads != args.threads:
             variants[f"{preset} cached, {args.threads} threads"] = Variant(True, True, args.threads)
@@ -219,19 +234,12 @@ def main() -> int:
             # Inductor freezes the eager trunk itself; the packed plan is never traced.
             variants["30M compiled"] = Variant(True, False, threads)
         policies = {
-            name: _policy(
-                preset,
-                args.device,
-                variant.cached,
-                variant.packed_trunk,
-                variant.packed_transformer,
-                variant.trunk_dtype,
-            )
-            for name, variant in variants.items()
+            name: _policy(preset, args.device, variant) for name, variant in variants.items()
         }
-        bf16_name = f"{preset} cached, bf16 trunk"
-        if bf16_name in policies:  # the same weights, so that only the precision differs
-            policies[bf16_name].load_state_dict(policies[f"{preset} cached"].state_dict())
+        reference = policies[f"{preset} cached"]
+        for name, variant in variants.items():  # the same weights: only the precision differs
+            if "bfloat16" in (variant.trunk_dtype, variant.transformer_dtype):
+                policies[name].load_state_dict(reference.state_dict())
         if "30M compiled" in policies:
             from optimus_policy.common.compile import compile_rollouts
 
@@ -257,10 +265,13 @@ def main() -> int:
                 "compiled": name.endswith("compiled"),
                 "threads": variant.threads,
                 "trunk_dtype": variant.trunk_dtype if cameras else None,
+                "transformer_dtype": variant.transformer_dtype,
             } | results[name]
             if variant.trunk_dtype != "float32":
-                row["trunk_feature_rel_rms"] = trunk_feature_error(
-                    policies[name], policies[f"{preset} cached"]
+                row["trunk_feature_rel_rms"] = trunk_feature_error(policies[name], reference)
+            if variant.transformer_dtype != "float32":
+                row["transformer_output_rel_rms"] = transformer_output_error(
+                    policies[name], reference
                 )
             if row["compiled"]:
                 row["compile_s"] = compile_s
@@ -275,6 +286,8 @@ def main() -> int:
     }
     packing_gains = _peer_ratios(by_name, "eager trunk")
     bf16_costs = _peer_ratios(by_name, "bf16 trunk")  # < 1: bf16 is faster
+    bf16_transformer_costs = _peer_ratios(by_name, "bf16 transformer")
+    bf16_both_costs = _peer_ratios(by_name, "bf16 trunk + transformer")
     transformer_gains = _peer_ratios(by_name, "eager transformer")
     more_threads = f"lowdim cached, {args.threads} threads"
     thread_gain = (
@@ -289,6 +302,8 @@ def main() -> int:
         "naive_over_cached": ratios,
         "eager_trunk_over_packed": packing_gains,
         "bf16_trunk_over_float32": bf16_costs,
+        "bf16_transformer_over_float32": bf16_transformer_costs,
+        "bf16_trunk_and_transformer_over_float32": bf16_both_costs,
         "native_bf16": native_bf16_supported(),
         "eager_transformer_over_packed": transformer_gains,
         "lowdim_threads_over_rollout_threads": thread_gain,
@@ -297,7 +312,7 @@ def main() -> int:
         **host_fields(host_before, host_after),
     }
     lines = [
-        f"# Policy latency per action ({args.device}, eager; float32 but for the bf16 trunk)",
+        f"# Policy latency per action ({args.device}, eager; float32 but for the bf16 rows)",
         "",
         "| policy | threads | median ms | p90 ms | target |",
         "|---|---:|---:|---:|---|",
@@ -335,6 +350,27 @@ def main() -> int:
                 f"{p} {r:.2f}x, features {100 * errors[p]:.2f}% off (relative RMS)"
                 for p, r in bf16_costs.items()
             )
+            + "."
+        )
+    if bf16_transformer_costs:
+        errors = {
+            r["preset"]: r["transformer_output_rel_rms"]
+            for r in rows
+            if r["name"].endswith("cached, bf16 transformer")
+        }
+        lines.append(
+            "bf16 transformer / float32 packed transformer (`cpu_transformer_dtype=bfloat16`, "
+            "products as CPU autocast trains them): "
+            + ", ".join(
+                f"{p} {r:.2f}x, outputs {100 * errors[p]:.2f}% off (relative RMS)"
+                for p, r in bf16_transformer_costs.items()
+            )
+            + "."
+        )
+    if bf16_both_costs:
+        lines.append(
+            "bf16 trunk + transformer / float32 packed: "
+            + ", ".join(f"{p} {r:.2f}x" for p, r in bf16_both_costs.items())
             + "."
         )
     if transformer_gains:
