@@ -210,9 +210,14 @@ def entries_of(report: dict, source: str) -> list[Entry]:
     return entries
 
 
+def repeat_key(entry: Entry) -> tuple:
+    """What makes two rows the same evaluation of the same run, whichever report has them."""
+    return (*entry.series, entry.steps, entry.success_mean, tuple(entry.success_per_seed))
+
+
 def collect(results: Path) -> dict[Condition, list[Entry]]:
     """Every report under ``results``, by condition, with exact repeats dropped."""
-    by_condition: dict[Condition, dict[tuple, Entry]] = {}
+    by_condition: dict[Condition, dict[tuple, tuple[tuple[bool, int], Entry]]] = {}
     reports = sorted(results.rglob("policy_success.json"))
     if not reports:
         raise FileNotFoundError(
@@ -233,12 +238,17 @@ def collect(results: Path) -> dict[Condition, list[Entry]]:
         source = str(path.with_suffix(".md").relative_to(results))
         for entry in entries_of(report, source):
             # The expert, and a run's cached evaluation, can appear in several reports.
-            key = (*entry.series, entry.steps, entry.success_mean, tuple(entry.success_per_seed))
-            held = rows.get(key)
-            # A run evaluated again since reasons were recorded: keep the copy that has them.
-            if held is None or (held.failures is None and entry.failures is not None):
-                rows[key] = entry
-    return {c: sorted(rows.values(), key=_order) for c, rows in by_condition.items()}
+            key = repeat_key(entry)
+            # Prefer the copy with failure reasons (a run evaluated again since they were
+            # recorded), then the one from the report that trained fewest runs: the run's
+            # own, not a later report that carried it as a peer.
+            rank = (entry.failures is None, len(report["training"]))
+            if key not in rows or rank < rows[key][0]:
+                rows[key] = (rank, entry)
+    return {
+        c: sorted((entry for _, entry in rows.values()), key=_order)
+        for c, rows in by_condition.items()
+    }
 
 
 def _order(entry: Entry) -> tuple:

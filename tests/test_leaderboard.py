@@ -48,16 +48,20 @@ def summary(name: str, per_seed: list[float]) -> dict:
 
 
 def test_every_committed_report_is_read_with_its_own_success_rates():
+    """Each report's every row is on the leaderboard: from that report, or, where another
+    report carries the same run's same evaluation, from one of the two."""
     conditions = leaderboard.collect(BENCHMARKS / "results")
     entries = [e for rows in conditions.values() for e in rows]
+    kept = {leaderboard.repeat_key(e) for e in entries}
     for path in (BENCHMARKS / "results").rglob("policy_success.json"):
         source = str(path.with_suffix(".md").relative_to(BENCHMARKS / "results"))
-        for s in json.loads(path.read_text())["summaries"]:
-            assert any(
-                e.success_per_seed == s["success_per_seed"] and e.success_mean == s["success_mean"]
-                for e in entries
-                if e.source == source or e.method == leaderboard.EXPERT
-            ), (path, s["name"])
+        report = json.loads(path.read_text())
+        read = leaderboard.entries_of(report, source)
+        assert len(read) == len(report["summaries"]), path
+        for entry, s in zip(read, report["summaries"], strict=True):
+            assert entry.success_per_seed == s["success_per_seed"], (path, s["name"])
+            assert entry.success_mean == s["success_mean"], (path, s["name"])
+            assert leaderboard.repeat_key(entry) in kept, (path, s["name"])
 
 
 def test_recipes_are_labelled_by_how_they_differ_from_the_paper():
@@ -175,3 +179,30 @@ def test_a_repeat_that_names_its_failures_replaces_one_that_does_not(tmp_path):
     assert old[0].main_failure() == "not recorded"
     perfect = report(1000, [summary(name, [1.0] * 3) | {"failures": {}}], gmm)
     assert leaderboard.entries_of(perfect, "p.md")[0].main_failure() == "none"
+
+
+def test_a_run_carried_by_a_later_report_keeps_its_own_report_as_source(tmp_path):
+    """A report that trains a new run beside an old one carries the old run's saved
+    evaluation; the leaderboard cites the old run's own report for it."""
+    name = "optimus_transformer_gmm (lowdim)"
+    row = summary(name, [0.9, 0.9, 0.9]) | {"failures": {"still holding cube_1": 15}}
+    own = report(1000, [row], {"optimus_transformer_gmm": PAPER_TRAINING})
+    all_steps = summary("optimus_transformer_gmm (lowdim, all steps)", [0.8] * 3) | {"failures": {}}
+    carrier = report(
+        1000,
+        [row, all_steps],
+        {
+            "optimus_transformer_gmm": PAPER_TRAINING,
+            "optimus_transformer_gmm (all steps)": PAPER_TRAINING,
+        },
+    )
+    # The carrier sorts first, so it is read first.
+    for directory, body in (("a_carrier", carrier), ("b_own", own)):
+        (tmp_path / directory).mkdir()
+        (tmp_path / directory / "policy_success.json").write_text(json.dumps(body))
+
+    entries = next(iter(leaderboard.collect(tmp_path).values()))
+    assert len(entries) == 2
+    sources = {entry.recipe: entry.source for entry in entries}
+    assert sources[leaderboard.entries_of(own, "x")[0].recipe] == "b_own/policy_success.md"
+    assert "a_carrier/policy_success.md" in sources.values()
