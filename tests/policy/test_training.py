@@ -88,7 +88,10 @@ def test_lerobot_train_runs_every_policy_type(kind, camera_dataset, tmp_path):
     ]
     if kind == "optimus_bet":
         command.append("--policy.num_bins=4")  # a 24-frame dataset has too few actions for 24
-    env = os.environ | {"HF_HUB_OFFLINE": "1"}
+    # One OpenMP thread: with the other xdist worker's run beside it, two threads each on
+    # two cores kept one CI run's 2-step trainings in oneDNN's convolution backward for
+    # over 7 CPU-minutes each (the four take about a minute on one thread).
+    env = os.environ | {"HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1"}
     result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     checkpoint = out / "checkpoints" / "last" / "pretrained_model"
