@@ -16,7 +16,9 @@ plus a ``lowdim cached`` row at ``--threads`` as the peer of that choice; a pres
 variants are timed in alternating rounds (``--rounds``), so that a shared machine's
 drifting speed hits them alike. On the CPU the camera presets also act once with the
 packed trunk in bfloat16 (``cpu_encoder_dtype``), on the same weights, with how far its
-features are from float32's. ``--compile`` adds the opt-in compiled path
+features are from float32's; every preset once with the packed transformer in bfloat16
+(``cpu_transformer_dtype``), with how far its outputs are, and the camera presets once
+with both. ``--compile`` adds the opt-in compiled path
 (``torch.compile`` with freezing) for ``30M``. In the same run, the TAMP expert's compute
 per action (its up-front plan plus control, divided by its actions) on Optimus/Stack-v0,
 as in the paper's timing table. Before and after the timings it records the host's speed
@@ -340,7 +342,9 @@ def main() -> int:
         )
     if bf16_costs:
         errors = {
-            r["preset"]: r["trunk_feature_rel_rms"] for r in rows if "trunk_feature_rel_rms" in r
+            r["preset"]: r["trunk_feature_rel_rms"]
+            for r in rows
+            if r["name"].endswith("cached, bf16 trunk")
         }
         lines.append(
             "bf16 trunk / float32 packed trunk (`cpu_encoder_dtype=bfloat16`, "
