@@ -167,7 +167,7 @@ def trunk_feature_error(policy, reference) -> float:
             other = reference.transformer.features.encoders[key]
             got = encoder.packed_trunk(encoder.trunk, images)
             want = other.packed_trunk(other.trunk, images)
-            errors.append(float((got - want).pow(2).mean().sqrt() / want.pow(2).mean().sqrt()))
+            errors.append(relative_rms(got, want))
     return max(errors)
 
 
@@ -182,7 +182,30 @@ def transformer_output_error(policy, reference) -> float:
     with torch.inference_mode():
         got = policy.transformer.last_output(tokens)
         want = reference.transformer.last_output(tokens)
+    return relative_rms(got, want)
+
+
+def relative_rms(got: torch.Tensor, want: torch.Tensor) -> float:
+    """``got``'s RMS distance from ``want``, relative to ``want``'s RMS."""
     return float((got - want).pow(2).mean().sqrt() / want.pow(2).mean().sqrt())
+
+
+def _precision_line(
+    by_name: dict, peer: str, costs: dict[str, float], heading: str, error_key: str, measured: str
+) -> str | None:
+    """The summary line of one bf16 peer: each preset's time ratio (``costs``, from
+    :func:`_peer_ratios`) and its output error."""
+    if not costs:
+        return None
+    return (
+        heading
+        + ", ".join(
+            f"{p} {r:.2f}x, {measured} "
+            f"{100 * by_name[f'{p} cached, {peer}'][error_key]:.2f}% off (relative RMS)"
+            for p, r in costs.items()
+        )
+        + "."
+    )
 
 
 def _peer_ratios(by_name: dict, peer: str) -> dict[str, float]:
@@ -340,37 +363,28 @@ def main() -> int:
             + ", ".join(f"{p} {r:.2f}x" for p, r in packing_gains.items())
             + "."
         )
-    if bf16_costs:
-        errors = {
-            r["preset"]: r["trunk_feature_rel_rms"]
-            for r in rows
-            if r["name"].endswith("cached, bf16 trunk")
-        }
-        lines.append(
+    precision_lines = (
+        _precision_line(
+            by_name,
+            "bf16 trunk",
+            bf16_costs,
             "bf16 trunk / float32 packed trunk (`cpu_encoder_dtype=bfloat16`, "
             + ("native" if native_bf16_supported() else "emulated: no native")
-            + " bf16 on this CPU): "
-            + ", ".join(
-                f"{p} {r:.2f}x, features {100 * errors[p]:.2f}% off (relative RMS)"
-                for p, r in bf16_costs.items()
-            )
-            + "."
-        )
-    if bf16_transformer_costs:
-        errors = {
-            r["preset"]: r["transformer_output_rel_rms"]
-            for r in rows
-            if r["name"].endswith("cached, bf16 transformer")
-        }
-        lines.append(
+            + " bf16 on this CPU): ",
+            "trunk_feature_rel_rms",
+            "features",
+        ),
+        _precision_line(
+            by_name,
+            "bf16 transformer",
+            bf16_transformer_costs,
             "bf16 transformer / float32 packed transformer (`cpu_transformer_dtype=bfloat16`, "
-            "products as CPU autocast trains them): "
-            + ", ".join(
-                f"{p} {r:.2f}x, outputs {100 * errors[p]:.2f}% off (relative RMS)"
-                for p, r in bf16_transformer_costs.items()
-            )
-            + "."
-        )
+            "products as CPU autocast trains them): ",
+            "transformer_output_rel_rms",
+            "outputs",
+        ),
+    )
+    lines += [line for line in precision_lines if line is not None]
     if bf16_both_costs:
         lines.append(
             "bf16 trunk + transformer / float32 packed: "

@@ -150,3 +150,8 @@ def trained_run(tamp_dataset, tmp_path_factory):
     argv += ["--save-freq", "1", "--num-workers", "0", "--out", str(run)]
     assert train_main([*argv, "--", "--policy.ema_decay=0.9"]) == 0
     return run
+
+
+def relative_rms(got: torch.Tensor, want: torch.Tensor) -> float:
+    """``got``'s RMS distance from ``want``, relative to ``want``'s RMS."""
+    return float((got - want).pow(2).mean().sqrt() / want.pow(2).mean().sqrt())

@@ -17,7 +17,12 @@ from torch import nn
 from optimus_policy.common.gpt import GPT
 from optimus_policy.common.packed_gpt import PackedGPT, mkl_packing_supported
 
-from .conftest import assert_same_rollout, fold_drifted_weights, lowdim_rollout_policy
+from .conftest import (
+    assert_same_rollout,
+    fold_drifted_weights,
+    lowdim_rollout_policy,
+    relative_rms,
+)
 
 PACKINGS = [
     pytest.param(True, marks=pytest.mark.skipif(not mkl_packing_supported(), reason="no MKL")),
@@ -98,9 +103,7 @@ def test_a_bfloat16_plan_computes_what_autocast_trains(shape, threads):
             autocast = gpt(x)[:, -1].float()
     assert got.dtype == torch.float32
     torch.testing.assert_close(got, autocast)
-    exact = _eager_last(gpt, x)
-    error = (got - exact).pow(2).mean().sqrt() / exact.pow(2).mean().sqrt()
-    assert 0 < error < 0.02
+    assert 0 < relative_rms(got, _eager_last(gpt, x)) < 0.02
 
 
 def test_a_plan_runs_in_float32_or_bfloat16_only():

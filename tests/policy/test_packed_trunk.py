@@ -16,7 +16,7 @@ from torch import nn
 from optimus_policy.common.packed_trunk import PackedTrunk, packing_supported
 from optimus_policy.common.vision import VisualEncoder
 
-from .conftest import fold_drifted_weights
+from .conftest import fold_drifted_weights, relative_rms
 
 pytestmark = pytest.mark.skipif(not packing_supported(), reason="PyTorch built without oneDNN")
 
@@ -174,10 +174,6 @@ def test_packing_can_be_turned_off():
     assert encoder.packed_trunk is None
 
 
-def _relative_rms(a: torch.Tensor, b: torch.Tensor) -> float:
-    return float((a - b).pow(2).mean().sqrt() / b.pow(2).mean().sqrt())
-
-
 def test_a_bfloat16_plan_is_within_bf16_rounding_of_the_float32_trunk():
     encoder = _encoder()
     encoder.packed_trunk = PackedTrunk(torch.bfloat16)
@@ -189,8 +185,8 @@ def test_a_bfloat16_plan_is_within_bf16_rounding_of_the_float32_trunk():
     assert packed.dtype == torch.float32 and features.dtype == torch.float32
     # bf16 keeps 8 bits of mantissa (a relative step of 2**-8, 0.4%); 17 layers of
     # rounding leave the features about 1% off, and not exactly equal (bf16 really ran).
-    assert 1e-4 < _relative_rms(packed, eager) < 0.03
-    assert 1e-4 < _relative_rms(features, _eager_features(encoder, images)) < 0.03
+    assert 1e-4 < relative_rms(packed, eager) < 0.03
+    assert 1e-4 < relative_rms(features, _eager_features(encoder, images)) < 0.03
 
 
 def test_copies_and_pickles_keep_the_precision():
