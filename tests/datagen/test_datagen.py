@@ -93,6 +93,14 @@ def test_stock_lerobot_loads_it_with_delta_timestamps(reference):
     )
     summary = json.loads((reference / SUMMARY_NAME).read_text())
     assert summary["kept"] == NUM_DEMOS and summary["succeeded"] >= NUM_DEMOS
+    assert summary["kept_replanned"] == sum(r > 0 for r in episodes["gen/replans"])
+    # Counted again from the labels LeRobot stored: at least one grasp and one release.
+    table = dataset.hf_dataset.data.table
+    closed = np.array(table.column("action").to_pylist())[:, -1] > 0
+    index = np.array(table.column("episode_index").to_pylist())
+    changes = [np.count_nonzero(np.diff(closed[index == e])) for e in range(NUM_DEMOS)]
+    assert summary["kept_gripper_changes_mean"] == pytest.approx(np.mean(changes))
+    assert min(changes) >= 2
 
 
 def test_validation_episodes_can_be_selected(reference):

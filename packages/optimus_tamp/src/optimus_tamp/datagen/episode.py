@@ -60,6 +60,16 @@ class EpisodeRecord:
     def path_length(self) -> float:
         return tcp_path_length(self.tcp_positions)
 
+    @property
+    def gripper_changes(self) -> int:
+        """How often the gripper command (the last action dim) flips between open and close.
+
+        A plan with ``n`` grasps has ``2n``; more means the expert let go and grasped
+        again (a replan after a slip), which is what a policy learns opening from.
+        """
+        closed = self.actions[:, -1] > 0
+        return int(np.count_nonzero(closed[1:] != closed[:-1]))
+
     def in_workspace(self, box: WorkspaceBox) -> bool:
         return box.contains(self.tcp_positions)
 

@@ -61,6 +61,9 @@ class DatagenSummary:
     plan_time_median_s: float = float("nan")
     plan_time_p90_s: float = float("nan")
     demo_length_mean: float = float("nan")
+    # Of the kept demos: how many the expert replanned, and their mean gripper changes.
+    kept_replanned: int = 0
+    kept_gripper_changes_mean: float = float("nan")
     wall_time_s: float = 0.0
     demos_per_hour: float = float("nan")
     resumed_shards: int = 0
@@ -83,6 +86,8 @@ class DatagenSummary:
                 f"{self.plan_time_median_s:.2f} s / {self.plan_time_p90_s:.2f} s",
             ),
             ("mean demo length", f"{self.demo_length_mean:.0f} steps"),
+            ("kept demos the expert replanned", self.kept_replanned),
+            ("gripper changes per kept demo", f"{self.kept_gripper_changes_mean:.2f}"),
             ("wall time", f"{self.wall_time_s:.1f} s"),
             ("kept demos per hour", f"{self.demos_per_hour:.0f}"),
             ("shards reused from a previous run", self.resumed_shards),
@@ -152,6 +157,10 @@ def generate(config: DatagenConfig) -> DatagenSummary:
     try:
         kept = _plan_phase(config, plan_dir, summary, executor)
         kept_records = _kept_records(plan_dir, kept, config)
+        summary.kept_replanned = sum(r.replans > 0 for r in kept_records)
+        summary.kept_gripper_changes_mean = float(
+            np.mean([r.gripper_changes for r in kept_records])
+        )
         validation = _validation_indices(len(kept_records), config)
         _render_phase(config, render_dir, kept_records, summary, executor)
         _merge(config, render_dir, kept_records, validation)
