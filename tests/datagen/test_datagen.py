@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -14,8 +15,13 @@ import numpy as np
 import pytest
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-from optimus_tamp.datagen.config import DatagenConfig, check_or_write_identity
-from optimus_tamp.datagen.generate import HDF5_NAME, SUMMARY_NAME
+from optimus_tamp.datagen.cli import build_parser, config_from_args
+from optimus_tamp.datagen.config import (
+    DATASET_SETTINGS_NAME,
+    DatagenConfig,
+    check_or_write_identity,
+)
+from optimus_tamp.datagen.generate import HDF5_NAME, SUMMARY_NAME, generate
 
 NUM_DEMOS = 4
 # Small shards, so that resuming and LeRobot's merge of several shards are exercised.
@@ -196,6 +202,28 @@ def test_killed_run_resumes_to_the_same_dataset(tmp_path, reference):
     # Running the finished command again changes nothing.
     _datagen(out)
     assert np.array_equal(_sim_states(out), resumed)
+
+
+def test_the_dataset_records_its_settings_and_refuses_others(reference):
+    def config(*extra: str) -> DatagenConfig:
+        return config_from_args(build_parser().parse_args([*ARGS, "--out", str(reference), *extra]))
+
+    recorded = json.loads((reference / DATASET_SETTINGS_NAME).read_text())
+    assert recorded == json.loads(json.dumps(config().dataset_settings()))
+    assert (recorded["seed"], recorded["num_demos"], recorded["action_noise"]) == (
+        3,
+        NUM_DEMOS,
+        0.0,
+    )
+    # The same settings (other workers) find the finished dataset and leave it as it is.
+    before = (reference / SUMMARY_NAME).read_text()
+    assert generate(config("--workers", "2", "--format", "hdf5")).kept == NUM_DEMOS
+    assert (reference / SUMMARY_NAME).read_text() == before
+    # Other settings would make other episodes: refused, naming what differs.
+    with pytest.raises(FileExistsError, match=re.escape("action_noise: 0.0 there, 0.05 asked")):
+        generate(config("--action-noise", "0.05"))
+    with pytest.raises(FileExistsError, match="plan_budget_s"):
+        generate(config("--plan-budget", "2"))
 
 
 def test_resuming_with_other_settings_fails_loudly(tmp_path):

@@ -1,4 +1,4 @@
-"""Data generation settings, and the record of them kept for resuming."""
+"""Data generation settings, and the records of them: one kept for resuming, one in the dataset."""
 
 from __future__ import annotations
 
@@ -96,6 +96,15 @@ class DatagenConfig:
             "action_noise_rotation": self.action_noise_rotation,
         } | ({"tcp_relative_state": True} if self.tcp_relative_state else {})
 
+    def dataset_settings(self) -> dict[str, Any]:
+        """Everything that decides a finished dataset's contents: what made its episodes,
+        and which of them were kept and held out."""
+        return self.identity() | {
+            "num_demos": self.num_demos,
+            "validation_fraction": self.validation_fraction,
+            "length_sigmas": self.length_sigmas,
+        }
+
 
 def check_or_write_identity(config: DatagenConfig) -> None:
     """Fail if the work directory was started by a command that makes other episodes."""
@@ -113,3 +122,34 @@ def check_or_write_identity(config: DatagenConfig) -> None:
         return
     config.work_dir.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(identity, indent=1))
+
+
+DATASET_SETTINGS_NAME = "datagen_config.json"
+
+
+def write_dataset_settings(config: DatagenConfig, root: Path) -> None:
+    """Record in the dataset the settings that made it, so that it says how it was made
+    (its action noise, say) and a rerun with other settings cannot pass for it."""
+    (root / DATASET_SETTINGS_NAME).write_text(json.dumps(config.dataset_settings(), indent=1))
+
+
+def check_dataset_settings(config: DatagenConfig, root: Path) -> None:
+    """Fail if the finished dataset at ``root`` was made with other settings than ``config``.
+
+    Datasets from before the settings were recorded carry no record; only their env id and
+    size (checked by the caller) can be compared.
+    """
+    path = root / DATASET_SETTINGS_NAME
+    if not path.is_file():
+        return
+    recorded = json.loads(path.read_text())
+    wanted = json.loads(json.dumps(config.dataset_settings()))
+    changed = sorted(k for k in wanted.keys() | recorded.keys() if recorded.get(k) != wanted.get(k))
+    if changed:
+        details = ", ".join(
+            f"{k}: {recorded.get(k)!r} there, {wanted.get(k)!r} asked" for k in changed
+        )
+        raise FileExistsError(
+            f"{root} already holds a finished dataset made with other settings ({details}); "
+            "choose another --out, or delete it to regenerate."
+        )

@@ -12,7 +12,9 @@ Work happens in ``<out>.datagen/`` next to the output:
    finalised LeRobot datasets, each committed atomically. A shard whose seeds do not match
    (for example after ``num_demos`` changed) is rebuilt.
 4. **Merge** with LeRobot's ``aggregate_datasets`` into a temporary root, add per-episode
-   ``gen/*`` columns to the episodes parquet, and rename it to ``out``.
+   ``gen/*`` columns to the episodes parquet, record the settings in
+   ``datagen_config.json``, and rename it to ``out``. ``datagen_summary.json``, written
+   last, marks it finished; a rerun on a finished dataset with other settings fails.
 
 Killing the process at any moment loses at most the shards in flight; rerunning the same
 command skips every committed shard, so nothing is lost or duplicated.
@@ -35,7 +37,12 @@ from tqdm import tqdm
 
 from optimus_tamp.datagen import worker
 from optimus_tamp.datagen.atomic import TEMP_PREFIX, remove_stale_temporaries
-from optimus_tamp.datagen.config import DatagenConfig, check_or_write_identity
+from optimus_tamp.datagen.config import (
+    DatagenConfig,
+    check_dataset_settings,
+    check_or_write_identity,
+    write_dataset_settings,
+)
 from optimus_tamp.datagen.episode import EpisodeRecord
 from optimus_tamp.datagen.filters import PathLengthFilter
 from optimus_tamp.datagen.records import load_records
@@ -358,6 +365,7 @@ def _merge(
             config.env_kwargs(config.dataset_obs_type),
             validation,
         )
+    write_dataset_settings(config, root)
     if config.out.exists():
         shutil.rmtree(config.out)
     config.out.parent.mkdir(parents=True, exist_ok=True)
@@ -406,6 +414,12 @@ def _existing_summary(config: DatagenConfig, summary: DatagenSummary) -> Datagen
         raise FileExistsError(
             f"{config.out} already holds a finished dataset of {previous['requested']} "
             f"{previous['env_id']} demos; choose another --out."
+        )
+    check_dataset_settings(config, config.out)
+    if config.write_hdf5 and not (config.out / HDF5_NAME).is_file():
+        raise FileExistsError(
+            f"{config.out} already holds a finished dataset without {HDF5_NAME}; --format hdf5 "
+            "writes it only while generating: choose another --out, or delete it to regenerate."
         )
     summary.__dict__.update(previous)
     return summary
