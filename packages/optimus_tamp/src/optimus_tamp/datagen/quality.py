@@ -1,0 +1,140 @@
+"""How clean a generated dataset's demos are, measured from what the dataset stores.
+
+Action noise buys corrective labels, but it also makes the expert stray off its plan,
+replan, and sometimes let go of an object and grasp it again; on Stack, demos with half
+the noise trained markedly more reliable policies. ``datagen_summary.json`` counts some of
+this while generating. This module measures it afterwards from the dataset alone (its
+``gen/*`` episode columns and its ``action`` and ``executed_action`` columns), so that any
+two Optimus datasets compare side by side, including ones made before the summary counted
+it. It reads parquet directly: the video, if any, is never decoded.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from optimus_tamp.datagen.config import DATASET_SETTINGS_NAME
+
+# The episode columns optimus-datagen adds; a dataset without them was made elsewhere.
+_EPISODE_COLUMNS = ("episode_index", "length", "gen/split", "gen/env_id", "gen/replans")
+
+
+@dataclass(frozen=True)
+class DemoQuality:
+    """One dataset's demos, summarised. Lengths are in control steps."""
+
+    root: str
+    env_id: str
+    episodes: int
+    validation_episodes: int
+    # The recorded settings (datagen_config.json); None for datasets made before they were.
+    settings: dict[str, Any] | None
+    length_mean: float
+    length_p90: float
+    path_length_mean_m: float
+    path_length_max_m: float
+    plan_time_median_s: float
+    replanned: int
+    # Gripper changes (flips of the last action dim's sign) per demo: how many demos made
+    # each count, and how many made more than the fewest in the dataset. A clean demo
+    # makes two per grasp, so on a dataset with any clean demo those are the re-grasps.
+    gripper_changes: dict[int, int]
+    gripper_changes_mean: float
+    extra_gripper_changes: int
+    # The spread of the executed arm actions about their labels, in normalised units:
+    # the action noise that was actually applied. None without an executed_action column.
+    executed_deviation_translation: float | None
+    executed_deviation_rotation: float | None
+
+    @property
+    def fewest_gripper_changes(self) -> int:
+        return min(self.gripper_changes)
+
+
+def measure_demo_quality(root: Path) -> DemoQuality:
+    """Summarise the demos of the Optimus dataset at ``root``."""
+    import pandas as pd
+
+    root = Path(root)
+    episode_files = sorted((root / "meta" / "episodes").rglob("*.parquet"))
+    data_files = sorted((root / "data").rglob("*.parquet"))
+    if not (root / "meta" / "info.json").is_file() or not episode_files or not data_files:
+        raise FileNotFoundError(
+            f"{root} is not a LeRobot v3 dataset (it needs meta/info.json, meta/episodes/ and "
+            "data/ parquet files); pass the root that optimus-datagen --out wrote."
+        )
+    episodes = pd.concat([pd.read_parquet(p) for p in episode_files], ignore_index=True)
+    missing = [c for c in _EPISODE_COLUMNS if c not in episodes.columns]
+    if missing:
+        raise ValueError(
+            f"{root} lacks the episode columns {missing}: it was not made by optimus-datagen, "
+            "whose gen/* columns this report reads."
+        )
+    episodes = episodes.sort_values("episode_index", ignore_index=True)
+    index, actions, executed = _frames(data_files)
+    changes = _gripper_changes(index, actions, episodes["episode_index"].to_numpy())
+    values, counts = np.unique(changes, return_counts=True)
+    histogram = {int(k): int(v) for k, v in zip(values, counts, strict=True)}
+    settings_path = root / DATASET_SETTINGS_NAME
+    deviation = None if executed is None else executed[:, :6] - actions[:, :6]
+    return DemoQuality(
+        root=str(root),
+        env_id=str(episodes["gen/env_id"].iloc[0]),
+        episodes=len(episodes),
+        validation_episodes=int((episodes["gen/split"] == "validation").sum()),
+        settings=json.loads(settings_path.read_text()) if settings_path.is_file() else None,
+        length_mean=float(episodes["length"].mean()),
+        length_p90=float(np.percentile(episodes["length"], 90)),
+        path_length_mean_m=_column(episodes, "gen/path_length_m", np.mean),
+        path_length_max_m=_column(episodes, "gen/path_length_m", np.max),
+        plan_time_median_s=_column(episodes, "gen/plan_time_s", np.median),
+        replanned=int((episodes["gen/replans"] > 0).sum()),
+        gripper_changes=histogram,
+        gripper_changes_mean=float(np.mean(changes)),
+        extra_gripper_changes=int(np.count_nonzero(changes > changes.min())),
+        executed_deviation_translation=None
+        if deviation is None
+        else float(np.std(deviation[:, :3])),
+        executed_deviation_rotation=None if deviation is None else float(np.std(deviation[:, 3:])),
+    )
+
+
+def _frames(files: list[Path]) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Every frame's episode index, action and (where stored) executed action."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    schema = pq.read_schema(files[0])
+    names = ["episode_index", "action"]
+    names += ["executed_action"] if "executed_action" in schema.names else []
+    table = pa.concat_tables(pq.read_table(p, columns=names) for p in files)
+
+    def matrix(name: str) -> np.ndarray:
+        column = table.column(name).combine_chunks()
+        return column.flatten().to_numpy().reshape(len(column), -1)
+
+    executed = matrix("executed_action") if "executed_action" in names else None
+    return table.column("episode_index").to_numpy(), matrix("action"), executed
+
+
+def _gripper_changes(index: np.ndarray, actions: np.ndarray, episodes: np.ndarray) -> np.ndarray:
+    """Flips of the gripper command within each episode (never across two)."""
+    order = np.argsort(index, kind="stable")
+    index, closed = index[order], actions[order, -1] > 0
+    flips = (closed[1:] != closed[:-1]) & (index[1:] == index[:-1])
+    counts = np.bincount(index[1:][flips], minlength=int(index.max()) + 1)
+    if not np.array_equal(np.unique(index), np.sort(episodes)):
+        raise ValueError(
+            "The dataset's frames and its episode metadata list different episodes: the "
+            "dataset is corrupt or partly written; regenerate it."
+        )
+    return counts[episodes]
+
+
+def _column(episodes, name: str, reduce) -> float:
+    return float(reduce(episodes[name])) if name in episodes.columns else float("nan")
