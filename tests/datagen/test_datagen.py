@@ -202,6 +202,12 @@ def test_killed_run_resumes_to_the_same_dataset(tmp_path, reference):
     # Running the finished command again changes nothing.
     _datagen(out)
     assert np.array_equal(_sim_states(out), resumed)
+    # Asking it for the robomimic file it was not made with fails rather than skip it.
+    hdf5 = config_from_args(
+        build_parser().parse_args([*ARGS, "--out", str(out), "--format", "hdf5"])
+    )
+    with pytest.raises(FileExistsError, match=f"without {HDF5_NAME}"):
+        generate(hdf5)
 
 
 def test_the_dataset_records_its_settings_and_refuses_others(reference):
