@@ -206,3 +206,30 @@ def test_a_run_carried_by_a_later_report_keeps_its_own_report_as_source(tmp_path
     sources = {entry.recipe: entry.source for entry in entries}
     assert sources[leaderboard.entries_of(own, "x")[0].recipe] == "b_own/policy_success.md"
     assert "a_carrier/policy_success.md" in sources.values()
+
+
+def test_each_condition_shows_how_clean_its_own_demos_are(tmp_path):
+    gmm = {"optimus_transformer_gmm": PAPER_TRAINING}
+    rows = [summary("optimus_transformer_gmm (lowdim)", [0.8, 0.9, 1.0])]
+    for name, noise in (("noisy", 0.1), ("clean", 0.05)):
+        (tmp_path / name).mkdir()
+        contents = report(1000, rows, gmm) | {"action_noise": noise, "dataset": f"/d/{name}_data"}
+        (tmp_path / name / "policy_success.json").write_text(json.dumps(contents))
+    measured = {
+        "root": "/elsewhere/noisy_data",
+        "episodes": 1000,
+        "replanned": 203,
+        "extra_gripper_changes": 58,
+        "executed_deviation_translation": 0.1,
+        "executed_deviation_rotation": 0.02,
+    }
+    datasets = leaderboard.datasets_by_condition(tmp_path)
+    by_noise = {c.action_noise: names for c, names in datasets.items()}
+    assert by_noise == {0.1: {"noisy_data"}, 0.05: {"clean_data"}}
+    # No demo_quality.json yet: nothing to say.
+    assert leaderboard.demo_quality_lines(tmp_path, by_noise[0.1]) == []
+    (tmp_path / "demo_quality.json").write_text(json.dumps([measured]))
+    line = leaderboard.demo_quality_lines(tmp_path, by_noise[0.1])[0]
+    assert "203 of 1000 replanned, 58 with more gripper changes" in line
+    assert "noise measured 0.100 (rotations 0.020)" in line
+    assert leaderboard.demo_quality_lines(tmp_path, by_noise[0.05]) == []
