@@ -124,15 +124,15 @@ def _frames(files: list[Path]) -> tuple[np.ndarray, np.ndarray, np.ndarray | Non
 
 def _gripper_changes(index: np.ndarray, actions: np.ndarray, episodes: np.ndarray) -> np.ndarray:
     """Flips of the gripper command within each episode (never across two)."""
-    order = np.argsort(index, kind="stable")
-    index, closed = index[order], actions[order, -1] > 0
-    flips = (closed[1:] != closed[:-1]) & (index[1:] == index[:-1])
-    counts = np.bincount(index[1:][flips], minlength=int(index.max()) + 1)
     if not np.array_equal(np.unique(index), np.sort(episodes)):
         raise ValueError(
             "The dataset's frames and its episode metadata list different episodes: the "
             "dataset is corrupt or partly written; regenerate it."
         )
+    order = np.argsort(index, kind="stable")
+    index, closed = index[order], actions[order, -1] > 0
+    flips = (closed[1:] != closed[:-1]) & (index[1:] == index[:-1])
+    counts = np.bincount(index[1:][flips], minlength=int(index.max()) + 1)
     return counts[episodes]
 
 
