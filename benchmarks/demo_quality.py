@@ -44,8 +44,10 @@ def _noise(quality) -> str:
 
 
 def _deviation(quality) -> str:
-    if quality.executed_deviation_translation is None:
+    if quality.executed_deviation_arm is None:
         return "-"
+    if quality.executed_deviation_translation is None:  # joint actions
+        return f"{quality.executed_deviation_arm:.3f} (joints)"
     translation = quality.executed_deviation_translation
     return f"{translation:.3f} / {quality.executed_deviation_rotation:.3f}"
 

@@ -44,7 +44,28 @@ def test_it_agrees_with_generation_and_measures_the_noise(noisy_dataset: Path):
     # About 300 frames x 3 dims: the measured spread is within a few percent of the std.
     assert quality.executed_deviation_translation == pytest.approx(0.1, rel=0.12)
     assert quality.executed_deviation_rotation == pytest.approx(0.02, rel=0.12)
+    assert quality.executed_deviation_arm == pytest.approx(
+        (0.1**2 / 2 + 0.02**2 / 2) ** 0.5, rel=0.12
+    )
     assert quality.length_mean == pytest.approx(summary["demo_length_mean"], rel=0.3)
+
+
+def test_joint_actions_get_one_spread_over_the_joints(tmp_path: Path):
+    out = tmp_path / "joints"
+    config = DatagenConfig(
+        "Optimus/Stack-v0",
+        num_demos=1,
+        out=out,
+        seed=21,
+        camera_names=(),
+        control_mode="joint_delta_position",
+        action_noise=0.05,
+    )
+    generate(config)
+    quality = measure_demo_quality(out)
+    assert quality.executed_deviation_arm == pytest.approx(0.05, rel=0.15)
+    assert quality.executed_deviation_translation is None
+    assert quality.executed_deviation_rotation is None
 
 
 def test_it_refuses_what_is_not_an_optimus_dataset(noisy_dataset: Path, tmp_path: Path):

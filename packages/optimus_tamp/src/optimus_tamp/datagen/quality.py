@@ -47,7 +47,10 @@ class DemoQuality:
     gripper_changes_mean: float
     extra_gripper_changes: int
     # The spread of the executed arm actions about their labels, in normalised units:
-    # the action noise that was actually applied. None without an executed_action column.
+    # the action noise that was actually applied, over every arm dim and, for
+    # ee_delta_pose actions (3 translation, 3 rotation, gripper), on each part. None
+    # without an executed_action column (or, for the parts, with joint actions).
+    executed_deviation_arm: float | None
     executed_deviation_translation: float | None
     executed_deviation_rotation: float | None
 
@@ -81,7 +84,8 @@ def measure_demo_quality(root: Path) -> DemoQuality:
     values, counts = np.unique(changes, return_counts=True)
     histogram = {int(k): int(v) for k, v in zip(values, counts, strict=True)}
     settings_path = root / DATASET_SETTINGS_NAME
-    deviation = None if executed is None else executed[:, :6] - actions[:, :6]
+    deviation = None if executed is None else executed[:, :-1] - actions[:, :-1]
+    task_space = deviation is not None and deviation.shape[1] == 6
     return DemoQuality(
         root=str(root),
         env_id=str(episodes["gen/env_id"].iloc[0]),
@@ -97,10 +101,9 @@ def measure_demo_quality(root: Path) -> DemoQuality:
         gripper_changes=histogram,
         gripper_changes_mean=float(np.mean(changes)),
         extra_gripper_changes=int(np.count_nonzero(changes > changes.min())),
-        executed_deviation_translation=None
-        if deviation is None
-        else float(np.std(deviation[:, :3])),
-        executed_deviation_rotation=None if deviation is None else float(np.std(deviation[:, 3:])),
+        executed_deviation_arm=None if deviation is None else float(np.std(deviation)),
+        executed_deviation_translation=float(np.std(deviation[:, :3])) if task_space else None,
+        executed_deviation_rotation=float(np.std(deviation[:, 3:])) if task_space else None,
     )
 
 
