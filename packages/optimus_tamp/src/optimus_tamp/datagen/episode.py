@@ -27,6 +27,17 @@ from optimus_tamp.datagen.noise import ActionNoise
 from optimus_tamp.execution.expert import ExpertFailure, TampExpert
 
 
+def count_gripper_changes(actions: np.ndarray) -> int:
+    """How often one episode's gripper command (the last action dim) flips between open
+    and close.
+
+    A plan with ``n`` grasps has ``2n``; more means the expert let go and grasped again (a
+    replan after a slip), which is what a policy learns opening from.
+    """
+    closed = actions[:, -1] > 0
+    return int(np.count_nonzero(closed[1:] != closed[:-1]))
+
+
 @dataclass
 class EpisodeRecord:
     """The outcome of one expert episode: enough to replay and to filter it."""
@@ -62,13 +73,7 @@ class EpisodeRecord:
 
     @property
     def gripper_changes(self) -> int:
-        """How often the gripper command (the last action dim) flips between open and close.
-
-        A plan with ``n`` grasps has ``2n``; more means the expert let go and grasped
-        again (a replan after a slip), which is what a policy learns opening from.
-        """
-        closed = self.actions[:, -1] > 0
-        return int(np.count_nonzero(closed[1:] != closed[:-1]))
+        return count_gripper_changes(self.actions)
 
     def in_workspace(self, box: WorkspaceBox) -> bool:
         return box.contains(self.tcp_positions)

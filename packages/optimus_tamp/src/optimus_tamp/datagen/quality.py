@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from optimus_tamp.datagen.config import DATASET_SETTINGS_NAME
+from optimus_tamp.datagen.episode import count_gripper_changes
 
 # The episode columns optimus-datagen adds; a dataset without them was made elsewhere.
 _EPISODE_COLUMNS = ("episode_index", "length", "gen/split", "gen/env_id", "gen/replans")
@@ -133,10 +134,13 @@ def _gripper_changes(index: np.ndarray, actions: np.ndarray, episodes: np.ndarra
             "dataset is corrupt or partly written; regenerate it."
         )
     order = np.argsort(index, kind="stable")
-    index, closed = index[order], actions[order, -1] > 0
-    flips = (closed[1:] != closed[:-1]) & (index[1:] == index[:-1])
-    counts = np.bincount(index[1:][flips], minlength=int(index.max()) + 1)
-    return counts[episodes]
+    index, actions = index[order], actions[order]
+    starts = np.flatnonzero(np.diff(index)) + 1
+    counts = {
+        int(i[0]): count_gripper_changes(a)
+        for i, a in zip(np.split(index, starts), np.split(actions, starts), strict=True)
+    }
+    return np.array([counts[int(e)] for e in episodes])
 
 
 def _column(episodes, name: str, reduce) -> float:
