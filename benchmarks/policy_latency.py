@@ -21,7 +21,10 @@ features are from float32's; every preset once with the packed transformer in bf
 with both. ``--compile`` adds the opt-in compiled path
 (``torch.compile`` with freezing) for ``30M``. In the same run, the TAMP expert's compute
 per action (its up-front plan plus control, divided by its actions) on Optimus/Stack-v0,
-as in the paper's timing table. Before and after the timings it records the host's speed
+as in the paper's timing table. On the CPU it counts each preset's arithmetic per cached
+action (``step_arithmetic.py``) and sets it against the host's matrix-product rate: the
+fastest the action could be, and the share of that rate each target asks for. Before and
+after the timings it records the host's speed
 (``host_speed.py``: cached and streaming matrix products, memory bandwidth, load), so that runs on
 other machines, or in another hour, can be compared. Writes
 ``benchmarks/results/policy_latency.{json,md}``.
@@ -40,6 +43,7 @@ import torch
 from device_results import write_device_results
 from host_speed import host_fields, host_lines, measure_host_speed
 from lerobot.configs.types import FeatureType, PolicyFeature
+from step_arithmetic import StepArithmetic, count_step_arithmetic
 
 from optimus_policy.common.cpu_features import native_bf16_supported
 from optimus_policy.evaluation.threads import rollout_threads_for
@@ -217,6 +221,31 @@ def _peer_ratios(by_name: dict, peer: str) -> dict[str, float]:
     }
 
 
+def arithmetic_lines(
+    arithmetic: dict[str, StepArithmetic], by_name: dict, sgemm_gflops: float
+) -> list[str]:
+    """What each cached action computes, the fastest the host could do it, and the share
+    of that rate which the measured rows and the targets stand for."""
+    counts = ", ".join(
+        f"{p} {a.gflop:.3g} GFLOP"
+        + (f" (its two trunks {a.trunk_gflop:.3g})" if a.trunk_gflop else "")
+        for p, a in arithmetic.items()
+    )
+    floors = ", ".join(f"{p} {a.floor_ms(sgemm_gflops):.2f} ms" for p, a in arithmetic.items())
+    shares = []
+    for name, target in TARGETS_MS.items():
+        floor = arithmetic[name.split()[0]].floor_ms(sgemm_gflops)
+        measured = by_name.get(name)
+        ran = f"ran at {100 * floor / measured['median_ms']:.0f}%, " if measured else ""
+        shares.append(f"{name} {ran}its {target:.0f} ms target needs {100 * floor / target:.0f}%")
+    return [
+        f"Arithmetic per cached action (`step_arithmetic.py`, counted by torch on the eager "
+        f"float32 path): {counts}. At the host's sgemm rate ({sgemm_gflops:.0f} GFLOPS, the "
+        f"faster of before and after) the fastest each could act is {floors}; as a share of "
+        f"that rate: " + "; ".join(shares) + "."
+    ]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cpu")
@@ -231,9 +260,13 @@ def main() -> int:
     torch.set_num_threads(args.threads)
     host_before = measure_host_speed() if args.device == "cpu" else None
     rows = []
+    arithmetic: dict[str, StepArithmetic] = {}
     for preset in ("30M", "100M", "lowdim"):
         cameras = preset != "lowdim"
         threads = rollout_threads_for(args.device, cameras)  # as optimus-eval's rollouts
+        if args.device == "cpu":
+            eager = Variant(True, False, threads, packed_transformer=False)
+            arithmetic[preset] = count_step_arithmetic(_policy(preset, "cpu", eager))
         # The eager rows are the peers of the packed plans (common/packed_trunk and
         # common/packed_gpt), and the lowdim row on --threads the peer of its rollout's
         # single thread.
@@ -333,6 +366,7 @@ def main() -> int:
         "eager_transformer_over_packed": transformer_gains,
         "lowdim_threads_over_rollout_threads": thread_gain,
         "tamp_expert_per_action_ms": expert["median_ms"],
+        "step_arithmetic": {p: a.as_dict() for p, a in arithmetic.items()},
         "paper_gpu_ms": PAPER_GPU_MS,
         **host_fields(host_before, host_after),
     }
@@ -402,6 +436,10 @@ def main() -> int:
         lines.append(
             f"lowdim on {args.threads} threads / on its rollouts' "
             f"{by_name['lowdim cached']['threads']}: {thread_gain:.2f}x."
+        )
+    if arithmetic:
+        lines += arithmetic_lines(
+            arithmetic, by_name, max(host_before.sgemm_gflops, host_after.sgemm_gflops)
         )
     lines += host_lines(host_before, host_after)
     markdown = "\n".join(lines) + "\n"
