@@ -224,26 +224,32 @@ def _peer_ratios(by_name: dict, peer: str) -> dict[str, float]:
 def arithmetic_lines(
     arithmetic: dict[str, StepArithmetic], by_name: dict, sgemm_gflops: float
 ) -> list[str]:
-    """What each cached action computes, the fastest the host could do it, and the share
-    of that rate which the measured rows and the targets stand for."""
+    """What each action computes, the rate each timed path reached, and the rate each
+    target asks for (a compiled or bf16 row does the cached row's arithmetic)."""
     counts = ", ".join(
-        f"{p} {a.gflop:.3g} GFLOP"
-        + (f" (its two trunks {a.trunk_gflop:.3g})" if a.trunk_gflop else "")
-        for p, a in arithmetic.items()
+        f"{name} {a.gflop:.3g} GFLOP" + (f" (trunks {a.trunk_gflop:.3g})" if a.trunk_gflop else "")
+        for name, a in arithmetic.items()
     )
-    floors = ", ".join(f"{p} {a.floor_ms(sgemm_gflops):.2f} ms" for p, a in arithmetic.items())
-    shares = []
-    for name, target in TARGETS_MS.items():
-        floor = arithmetic[name.split()[0]].floor_ms(sgemm_gflops)
-        measured = by_name.get(name)
-        ran = f"ran at {100 * floor / measured['median_ms']:.0f}%, " if measured else ""
-        shares.append(f"{name} {ran}its {target:.0f} ms target needs {100 * floor / target:.0f}%")
+    reached = ", ".join(
+        f"{name} {arithmetic[_arithmetic_key(name)].gflops_at(by_name[name]['median_ms']):.0f}"
+        for name in by_name
+        if _arithmetic_key(name) in arithmetic and "," not in name
+    )
+    asked = ", ".join(
+        f"{name} <= {target:.0f} ms: {arithmetic[_arithmetic_key(name)].gflops_at(target):.0f}"
+        for name, target in TARGETS_MS.items()
+    )
     return [
-        f"Arithmetic per cached action (`step_arithmetic.py`, counted by torch on the eager "
-        f"float32 path): {counts}. At the host's sgemm rate ({sgemm_gflops:.0f} GFLOPS, the "
-        f"faster of before and after) the fastest each could act is {floors}; as a share of "
-        f"that rate: " + "; ".join(shares) + "."
+        f"Arithmetic per action (`step_arithmetic.py`, counted by torch on the eager float32 "
+        f"path): {counts}. GFLOPS reached: {reached} (sgemm {sgemm_gflops:.0f}, the faster of "
+        f"before and after). GFLOPS the targets ask for: {asked}."
     ]
+
+
+def _arithmetic_key(row_name: str) -> str:
+    """The counted path whose arithmetic a timed row does: a compiled row the cached one's."""
+    preset, path = row_name.split(",")[0].split(" ", 1)
+    return f"{preset} {'cached' if path == 'compiled' else path}"
 
 
 def main() -> int:
@@ -265,8 +271,11 @@ def main() -> int:
         cameras = preset != "lowdim"
         threads = rollout_threads_for(args.device, cameras)  # as optimus-eval's rollouts
         if args.device == "cpu":
-            eager = Variant(True, False, threads, packed_transformer=False)
-            arithmetic[preset] = count_step_arithmetic(_policy(preset, "cpu", eager))
+            for cached, path in ((True, "cached"), (False, "naive")):
+                eager = Variant(cached, False, threads, packed_transformer=False)
+                arithmetic[f"{preset} {path}"] = count_step_arithmetic(
+                    _policy(preset, "cpu", eager)
+                )
         # The eager rows are the peers of the packed plans (common/packed_trunk and
         # common/packed_gpt), and the lowdim row on --threads the peer of its rollout's
         # single thread.

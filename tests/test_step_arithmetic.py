@@ -62,10 +62,23 @@ def eager_policy(preset: str, **overrides) -> OptimusTransformerGMMPolicy:
 def test_the_trunk_count_is_two_resnet18s_on_the_evaluation_crop():
     torch.manual_seed(0)
     counted = step_arithmetic.count_step_arithmetic(eager_policy("30M"))
+    assert counted.cached
     assert counted.trunk_gflop * 1e9 == pytest.approx(2 * resnet18_conv_flop(76), rel=1e-9)
-    # The step adds the keypoint projections, the transformer and the head to the trunks.
+    # The action adds the keypoint projections, the transformer and the head to the trunks.
     assert counted.trunk_gflop < counted.gflop < 1.2 * counted.trunk_gflop
-    assert counted.floor_ms(counted.gflop) == pytest.approx(1e3)
+    assert counted.gflops_at(1e3) == pytest.approx(counted.gflop)
+
+
+def test_the_naive_path_encodes_the_whole_window():
+    cached = step_arithmetic.count_step_arithmetic(eager_policy("30M"))
+    naive = step_arithmetic.count_step_arithmetic(eager_policy("30M", cache_rollout_tokens=False))
+    assert not naive.cached
+    assert naive.trunk_gflop == pytest.approx(step_arithmetic.CONTEXT * cached.trunk_gflop)
+    assert (
+        naive.trunk_gflop
+        < naive.gflop
+        < naive.trunk_gflop + 2 * (cached.gflop - cached.trunk_gflop)
+    )
 
 
 def test_lowdim_has_no_trunk_and_a_bigger_transformer_costs_more():
@@ -77,10 +90,7 @@ def test_lowdim_has_no_trunk_and_a_bigger_transformer_costs_more():
     assert large.gflop - large.trunk_gflop > 4 * (small.gflop - small.trunk_gflop)
 
 
-@pytest.mark.parametrize(
-    "overrides",
-    [{"pack_cpu_transformer": True}, {"cache_rollout_tokens": False}],
-)
-def test_paths_the_counter_would_misread_are_refused(overrides):
-    with pytest.raises(ValueError, match="eager cached path"):
-        step_arithmetic.count_step_arithmetic(eager_policy("lowdim", **overrides))
+@pytest.mark.parametrize("packed", ["pack_cpu_transformer", "pack_cpu_encoders"])
+def test_packed_plans_which_the_counter_cannot_see_are_refused(packed):
+    with pytest.raises(ValueError, match="eager path"):
+        step_arithmetic.count_step_arithmetic(eager_policy("30M", **{packed: True}))
