@@ -21,10 +21,10 @@ features are from float32's; every preset once with the packed transformer in bf
 with both. ``--compile`` adds the opt-in compiled path
 (``torch.compile`` with freezing) for ``30M``. In the same run, the TAMP expert's compute
 per action (its up-front plan plus control, divided by its actions) on Optimus/Stack-v0,
-as in the paper's timing table. On the CPU it counts each preset's arithmetic per cached
-action (``step_arithmetic.py``) and sets it against the host's matrix-product rate: the
-fastest the action could be, and the share of that rate each target asks for. Before and
-after the timings it records the host's speed
+as in the paper's timing table. On the CPU it counts each preset's arithmetic per action,
+cached and naive (``step_arithmetic.py``), so that each timed row reads as a rate, beside
+the host's matrix-product rate and the rate each target asks for. Before and after the
+timings it records the host's speed
 (``host_speed.py``: cached and streaming matrix products, memory bandwidth, load), so that runs on
 other machines, or in another hour, can be compared. Writes
 ``benchmarks/results/policy_latency.{json,md}``.

@@ -5,7 +5,6 @@ import sys
 from pathlib import Path
 
 import pytest
-import torch
 from lerobot.configs.types import FeatureType, PolicyFeature
 
 from optimus_policy.transformer_gmm.configuration_transformer_gmm import (
@@ -28,11 +27,8 @@ def resnet18_conv_flop(size: int) -> int:
     side = (side + 2 - 3) // 2 + 1  # max-pool: 3x3, stride 2, padding 1
     flop += 4 * 2 * 9 * 64 * 64 * side**2  # layer 1: four 3x3 convolutions
     width = 64
-    for out in (
-        128,
-        256,
-        512,
-    ):  # layers 2-4: a strided block (with its 1x1 shortcut), then one more
+    # Layers 2-4: a strided 3x3 convolution, three more 3x3 ones and a 1x1 shortcut.
+    for out in (128, 256, 512):
         side = (side + 2 - 3) // 2 + 1
         flop += 2 * 9 * width * out * side**2 + 3 * 2 * 9 * out * out * side**2
         flop += 2 * width * out * side**2
@@ -59,9 +55,13 @@ def eager_policy(preset: str, **overrides) -> OptimusTransformerGMMPolicy:
     return OptimusTransformerGMMPolicy(config).eval()
 
 
-def test_the_trunk_count_is_two_resnet18s_on_the_evaluation_crop():
-    torch.manual_seed(0)
-    counted = step_arithmetic.count_step_arithmetic(eager_policy("30M"))
+@pytest.fixture(scope="module")
+def cached_30m():
+    return step_arithmetic.count_step_arithmetic(eager_policy("30M"))
+
+
+def test_the_trunk_count_is_two_resnet18s_on_the_evaluation_crop(cached_30m):
+    counted = cached_30m
     assert counted.cached
     assert counted.trunk_gflop * 1e9 == pytest.approx(2 * resnet18_conv_flop(76), rel=1e-9)
     # The action adds the keypoint projections, the transformer and the head to the trunks.
@@ -69,8 +69,8 @@ def test_the_trunk_count_is_two_resnet18s_on_the_evaluation_crop():
     assert counted.gflops_at(1e3) == pytest.approx(counted.gflop)
 
 
-def test_the_naive_path_encodes_the_whole_window():
-    cached = step_arithmetic.count_step_arithmetic(eager_policy("30M"))
+def test_the_naive_path_encodes_the_whole_window(cached_30m):
+    cached = cached_30m
     naive = step_arithmetic.count_step_arithmetic(eager_policy("30M", cache_rollout_tokens=False))
     assert not naive.cached
     assert naive.trunk_gflop == pytest.approx(step_arithmetic.CONTEXT * cached.trunk_gflop)
@@ -81,9 +81,9 @@ def test_the_naive_path_encodes_the_whole_window():
     )
 
 
-def test_lowdim_has_no_trunk_and_a_bigger_transformer_costs_more():
+def test_lowdim_has_no_trunk_and_a_bigger_transformer_costs_more(cached_30m):
     lowdim = step_arithmetic.count_step_arithmetic(eager_policy("lowdim"))
-    small = step_arithmetic.count_step_arithmetic(eager_policy("30M"))
+    small = cached_30m
     large = step_arithmetic.count_step_arithmetic(eager_policy("100M"))
     assert lowdim.trunk_gflop == 0 and lowdim.gflop > 0
     assert large.trunk_gflop == pytest.approx(small.trunk_gflop)
@@ -93,4 +93,4 @@ def test_lowdim_has_no_trunk_and_a_bigger_transformer_costs_more():
 @pytest.mark.parametrize("packed", ["pack_cpu_transformer", "pack_cpu_encoders"])
 def test_packed_plans_which_the_counter_cannot_see_are_refused(packed):
     with pytest.raises(ValueError, match="eager path"):
-        step_arithmetic.count_step_arithmetic(eager_policy("30M", **{packed: True}))
+        step_arithmetic.count_step_arithmetic(eager_policy("lowdim", **{packed: True}))
