@@ -45,7 +45,11 @@ from host_speed import host_fields, host_lines, measure_host_speed
 from lerobot.configs.types import FeatureType, PolicyFeature
 from step_arithmetic import StepArithmetic, count_step_arithmetic
 
-from optimus_policy.common.cpu_features import native_bf16_supported
+from optimus_policy.common.cpu_features import (
+    bf16_convolutions_supported,
+    cpu_name,
+    native_bf16_supported,
+)
 from optimus_policy.evaluation.threads import rollout_threads_for
 
 RESULTS = Path(__file__).parent / "results"
@@ -267,6 +271,8 @@ def main() -> int:
     host_before = measure_host_speed() if args.device == "cpu" else None
     rows = []
     arithmetic: dict[str, StepArithmetic] = {}
+    # Rows this CPU cannot run, by name, with their thread count: reported, not measured.
+    unsupported: dict[str, int] = {}
     for preset in ("30M", "100M", "lowdim"):
         cameras = preset != "lowdim"
         threads = rollout_threads_for(args.device, cameras)  # as optimus-eval's rollouts
@@ -287,12 +293,18 @@ def main() -> int:
             )
         if cameras and args.device == "cpu":
             variants[f"{preset} cached, eager trunk"] = Variant(True, False, threads)
-            variants[f"{preset} cached, bf16 trunk"] = Variant(
-                True, True, threads, trunk_dtype="bfloat16"
-            )
-            variants[f"{preset} cached, bf16 trunk + transformer"] = Variant(
-                True, True, threads, trunk_dtype="bfloat16", transformer_dtype="bfloat16"
-            )
+            bf16_trunks = {
+                f"{preset} cached, bf16 trunk": Variant(
+                    True, True, threads, trunk_dtype="bfloat16"
+                ),
+                f"{preset} cached, bf16 trunk + transformer": Variant(
+                    True, True, threads, trunk_dtype="bfloat16", transformer_dtype="bfloat16"
+                ),
+            }
+            if bf16_convolutions_supported():
+                variants.update(bf16_trunks)
+            else:  # oneDNN cannot pack bf16 convolutions here (common/cpu_features)
+                unsupported.update(dict.fromkeys(bf16_trunks, threads))
         if threads != args.threads:
             variants[f"{preset} cached, {args.threads} threads"] = Variant(True, True, args.threads)
         variants[f"{preset} naive"] = Variant(False, True, threads)
@@ -372,6 +384,8 @@ def main() -> int:
         "bf16_transformer_over_float32": bf16_transformer_costs,
         "bf16_trunk_and_transformer_over_float32": bf16_both_costs,
         "native_bf16": native_bf16_supported(),
+        "bf16_convolutions": bf16_convolutions_supported(),
+        "unsupported_rows": sorted(unsupported),
         "eager_transformer_over_packed": transformer_gains,
         "lowdim_threads_over_rollout_threads": thread_gain,
         "tamp_expert_per_action_ms": expert["median_ms"],
@@ -393,7 +407,16 @@ def main() -> int:
             + (f"<= {target:.0f} ms" if target and args.device == "cpu" else "")
             + " |"
         )
+    for name, threads in unsupported.items():
+        lines.append(f"| {name} | {threads} | unsupported on this CPU | | |")
     lines.append(f"| TAMP expert (plan + control per action) | - | {expert['median_ms']:.2f} | | |")
+    if unsupported:
+        lines += [
+            "",
+            f"Unsupported rows: this CPU ({cpu_name()}) has neither AVX-512 (BW, VL, DQ) nor "
+            "AVX-NE-CONVERT, which oneDNN needs to pack bf16 convolutions, so the bf16 "
+            "camera trunk is refused here (`optimus_policy.common.cpu_features`).",
+        ]
     lines += [
         "",
         "Naive / cached: "

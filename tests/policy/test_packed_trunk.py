@@ -8,17 +8,27 @@ from __future__ import annotations
 
 import copy
 import pickle
+from pathlib import Path
 
 import pytest
 import torch
 from torch import nn
 
+from optimus_policy.common.cpu_features import (
+    UnsupportedCPUFeatureError,
+    bf16_convolutions_supported,
+)
 from optimus_policy.common.packed_trunk import PackedTrunk, packing_supported
 from optimus_policy.common.vision import VisualEncoder
 
 from .conftest import fold_drifted_weights, relative_rms
 
 pytestmark = pytest.mark.skipif(not packing_supported(), reason="PyTorch built without oneDNN")
+needs_bf16_convolutions = pytest.mark.skipif(
+    not bf16_convolutions_supported(),
+    reason="this CPU cannot pack bf16 convolutions (oneDNN needs AVX-512 BW/VL/DQ or "
+    "AVX-NE-CONVERT); the bf16 trunk is refused here, which the refusal tests check",
+)
 
 
 def _encoder(seed: int = 0) -> VisualEncoder:
@@ -174,6 +184,7 @@ def test_packing_can_be_turned_off():
     assert encoder.packed_trunk is None
 
 
+@needs_bf16_convolutions
 def test_a_bfloat16_plan_is_within_bf16_rounding_of_the_float32_trunk():
     encoder = _encoder()
     encoder.packed_trunk = PackedTrunk(torch.bfloat16)
@@ -189,6 +200,7 @@ def test_a_bfloat16_plan_is_within_bf16_rounding_of_the_float32_trunk():
     assert 1e-4 < relative_rms(features, _eager_features(encoder, images)) < 0.03
 
 
+@needs_bf16_convolutions
 def test_copies_and_pickles_keep_the_precision():
     encoder = VisualEncoder((76, 76), pack_dtype=torch.bfloat16).eval()
     images = torch.rand(1, 3, 76, 76)
@@ -212,13 +224,54 @@ def test_other_precisions_are_refused(monkeypatch):
     assert VisualEncoder((76, 76)).packed_trunk is None  # float32 falls back to eager
 
 
+@needs_bf16_convolutions
 def test_the_policy_config_sets_the_trunks_precision():
     from .conftest import make_policy
 
     policy = make_policy(cpu_encoder_dtype="bfloat16")
     encoders = policy.transformer.features.encoders.values()
     assert [e.packed_trunk.dtype for e in encoders] == [torch.bfloat16] * 2
+
+
+def test_the_policy_config_refuses_invalid_trunk_precisions():
+    from .conftest import make_policy
+
     with pytest.raises(ValueError, match="float32 or bfloat16"):
         make_policy(cpu_encoder_dtype="float16")
     with pytest.raises(ValueError, match="pack_cpu_encoders"):
         make_policy(cpu_encoder_dtype="bfloat16", pack_cpu_encoders=False)
+
+
+def _without_bf16_convolutions(monkeypatch) -> None:
+    monkeypatch.setattr(
+        "optimus_policy.common.cpu_features.bf16_convolutions_supported", lambda: False
+    )
+
+
+def test_a_cpu_without_bf16_convolutions_refuses_a_bf16_trunk_when_it_is_made(monkeypatch):
+    """Not at its first call, deep in a rollout, with oneDNN's RuntimeError."""
+    _without_bf16_convolutions(monkeypatch)
+    with pytest.raises(UnsupportedCPUFeatureError, match=r"AVX-512.*cpu_encoder_dtype at float32"):
+        PackedTrunk(torch.bfloat16)
+    with pytest.raises(UnsupportedCPUFeatureError, match="--cpu-encoder-dtype float32"):
+        VisualEncoder((76, 76), pack_dtype=torch.bfloat16)
+    assert PackedTrunk(torch.float32).dtype == torch.float32  # float32 is unaffected
+
+
+def test_an_eval_override_to_a_bf16_trunk_is_refused_up_front(monkeypatch):
+    from optimus_policy.evaluation.overrides import ActingOverrides
+
+    from .conftest import make_policy
+
+    _without_bf16_convolutions(monkeypatch)
+    config = make_policy().config
+    with pytest.raises(UnsupportedCPUFeatureError, match="--cpu-encoder-dtype bfloat16"):
+        ActingOverrides(cpu_encoder_dtype="bfloat16").apply(config, Path("checkpoint"))
+    assert config.cpu_encoder_dtype == "float32"
+
+
+@pytest.mark.skipif(bf16_convolutions_supported(), reason="this CPU packs bf16 convolutions")
+def test_this_cpu_refuses_the_bf16_trunk_unpatched():
+    """On an AVX2-only CPU the real detector, not a patched one, says no."""
+    with pytest.raises(UnsupportedCPUFeatureError):
+        PackedTrunk(torch.bfloat16)

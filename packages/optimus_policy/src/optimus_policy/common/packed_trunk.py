@@ -32,7 +32,10 @@ way in and the features back to float32 on the way out, and oneDNN accumulates i
 float32. Where the CPU multiplies bf16 natively (AVX-512-BF16 or AMX; common/cpu_features)
 that halves the weights' memory traffic and runs the products on bf16 dot-product
 instructions; the features then differ from float32's by about 1% (relative RMS), which
-is why it is opt-in.
+is why it is opt-in. oneDNN packs bf16 convolution weights only on CPUs with AVX-512 or
+AVX-NE-CONVERT; elsewhere a bf16 plan is refused when it is made
+(:func:`~optimus_policy.common.cpu_features.require_bf16_convolutions`), not at its
+first call.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ from torch import nn
 from torch.nn.utils.fusion import fuse_conv_bn_weights
 from torchvision.models.resnet import BasicBlock
 
+from optimus_policy.common.cpu_features import require_bf16_convolutions
 from optimus_policy.common.inference_plan import PlanCache
 
 
@@ -159,7 +163,19 @@ class PackedTrunk(PlanCache[_Plan]):
     dropped when any source tensor changes or :meth:`clear` is called
     (:class:`~optimus_policy.common.inference_plan.PlanCache`). Copies and pickles start
     empty (packed oneDNN tensors have no storage to copy) and keep the precision.
+    A bfloat16 trunk raises
+    :class:`~optimus_policy.common.cpu_features.UnsupportedCPUFeatureError` on a CPU whose
+    oneDNN cannot pack bf16 convolutions.
     """
+
+    def __init__(self, dtype: torch.dtype = torch.float32) -> None:
+        super().__init__(dtype)
+        if dtype == torch.bfloat16:
+            require_bf16_convolutions(
+                "A bfloat16 packed camera trunk (cpu_encoder_dtype=bfloat16)",
+                "Act in float32: leave cpu_encoder_dtype at float32, or pass optimus-eval "
+                "--cpu-encoder-dtype float32 for a checkpoint saved with bfloat16.",
+            )
 
     @staticmethod
     def check_structure(trunk: nn.Sequential) -> None:

@@ -11,7 +11,10 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-from optimus_policy.common.cpu_features import native_bf16_supported
+from optimus_policy.common.cpu_features import (
+    native_bf16_supported,
+    require_bf16_convolutions,
+)
 
 
 @dataclass(frozen=True)
@@ -64,12 +67,15 @@ class ActingOverrides:
 
 
 def _check_cpu_precision(flag: str, plan: str, dtype: str, config) -> None:
-    """Raise unless the policy acts on the CPU; warn where bf16 would be emulated."""
+    """Raise unless the policy acts on the CPU and this CPU can run the plan in ``dtype``;
+    warn where bf16 would be emulated."""
     if not str(config.device).startswith("cpu"):
         raise ValueError(
             f"{flag} sets the packed CPU {plan}'s precision, but this policy acts on "
             f"{config.device}; drop the flag or pass --device cpu."
         )
+    if dtype == "bfloat16" and plan == "trunk":
+        require_bf16_convolutions(f"{flag} bfloat16", f"Drop the flag or pass {flag} float32.")
     if dtype == "bfloat16" and not native_bf16_supported():
         warnings.warn(
             f"{flag} bfloat16: this CPU has no native bf16 products (AVX-512-BF16 or AMX), "
