@@ -3,7 +3,7 @@
     uv run python benchmarks/object_settling.py [--set 72]
 
 Each object is dropped 2 mm above the table and simulated for a second
-(``optimus_envs.objects.settling``); it passes when it neither explodes, sinks, slides,
+(``optimus_envs.scene.settling``); it passes when it neither explodes, sinks, slides,
 topples, jitters nor penetrates the table past ``SettleLimits``. The test suite runs the
 same check on the 19-object set; this covers the rest, whose first-run convex
 decompositions (minutes of CoACD, then cached) would slow a fresh suite. It exits
@@ -29,7 +29,7 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     from optimus_envs.objects.library import object_set
-    from optimus_envs.objects.settling import SettleLimits, settle_on_table
+    from optimus_envs.scene.settling import SettleLimits, settle_on_table
 
     started = time.perf_counter()
     results = [settle_on_table(name) for name in tqdm(object_set(args.set), desc="settle")]

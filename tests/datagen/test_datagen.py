@@ -238,3 +238,39 @@ def test_resuming_with_other_settings_fails_loudly(tmp_path):
     other = DatagenConfig(env_id="Optimus/Stack-v0", num_demos=2, out=tmp_path / "d", seed=2)
     with pytest.raises(ValueError, match="seed"):
         check_or_write_identity(other)
+
+
+def test_the_dataset_follows_the_schema_module(reference):
+    """The contract between the writer and every reader (optimus_envs.dataset_schema)."""
+    from dataclasses import astuple
+
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    from optimus_envs import dataset_schema as schema
+
+    episodes = pd.concat(
+        [pd.read_parquet(p) for p in sorted((reference / "meta" / "episodes").rglob("*.parquet"))]
+    )
+    for column in astuple(schema.EPISODE_COLUMNS):
+        assert column in episodes.columns, column
+    columns = schema.EPISODE_COLUMNS
+    assert set(episodes[columns.split]) == {schema.TRAIN_SPLIT, schema.VALIDATION_SPLIT}
+    env_id = episodes[columns.env_id].iloc[0]
+    env = gym.make(env_id, **json.loads(episodes[columns.env_kwargs].iloc[0]))
+    try:
+        expected = schema.dataset_features(env)
+        sim_state_size = env.unwrapped.sim_state_size
+    finally:
+        env.close()
+    features = json.loads((reference / "meta" / "info.json").read_text())["features"]
+    assert any(key.startswith(schema.IMAGE_KEY_PREFIX) for key in expected)
+    for key, feature in expected.items():
+        assert features[key]["dtype"] == feature["dtype"], key
+        assert tuple(features[key]["shape"]) == tuple(feature["shape"]), key
+        assert features[key]["names"] == feature["names"], key
+    assert expected[schema.SIM_STATE_KEY]["shape"] == (sim_state_size,)
+    data = pq.read_table(sorted((reference / "data").rglob("*.parquet"))[0])
+    for key in (schema.STATE_KEY, schema.ENVIRONMENT_STATE_KEY, schema.ACTION_KEY):
+        assert key in data.column_names
+    assert len(data.column(schema.SIM_STATE_KEY)[0].as_py()) == sim_state_size

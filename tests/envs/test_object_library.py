@@ -9,6 +9,7 @@ import trimesh
 
 from optimus_envs.objects import decomposition as decomposition_module
 from optimus_envs.objects.acronym import ACRONYM_REQUIRED_KEYS, read_acronym_h5
+from optimus_envs.objects.build import GraspBuildSettings, build_grasps, generate_grasps
 from optimus_envs.objects.catalog import catalog_object
 from optimus_envs.objects.decomposition import decompose, is_cached
 from optimus_envs.objects.grasp_sampling import (
@@ -18,15 +19,8 @@ from optimus_envs.objects.grasp_sampling import (
     sample_antipodal_grasps,
 )
 from optimus_envs.objects.grasp_validation import GraspValidator
-from optimus_envs.objects.library import (
-    GraspBuildSettings,
-    build_grasps,
-    generate_grasps,
-    load_grasps,
-    load_object,
-    object_set,
-)
-from optimus_envs.objects.settling import SettleResult, settle_on_table
+from optimus_envs.objects.library import load_grasps, load_object, object_set
+from optimus_envs.scene.settling import SettleResult, settle_on_table
 
 
 @pytest.mark.parametrize("name", object_set("19"))

@@ -20,6 +20,8 @@ if "MUJOCO_GL" not in os.environ:
 
 from optimus_envs.assets.panda_files import MissingAssetError, panda_urdf_path
 from optimus_envs.env import OptimusEnv, PhysicsDivergedError
+from optimus_envs.episode import EpisodeObserver, EpisodeRun, GripperChanges, run_episode
+from optimus_envs.errors import InvalidInputError, OptimusEnvError, UnknownNameError
 from optimus_envs.registration import ENV_IDS, UnknownEnvIdError, make, register_envs
 from optimus_envs.world_state import WorldState
 
@@ -27,12 +29,19 @@ register_envs()
 
 __all__ = [
     "ENV_IDS",
+    "EpisodeObserver",
+    "EpisodeRun",
+    "GripperChanges",
+    "InvalidInputError",
     "MissingAssetError",
     "OptimusEnv",
+    "OptimusEnvError",
     "PhysicsDivergedError",
     "UnknownEnvIdError",
+    "UnknownNameError",
     "WorldState",
     "make",
     "panda_urdf_path",
+    "run_episode",
 ]
 __version__ = "0.1.0"

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from optimus_envs.errors import UnknownNameError
 from optimus_envs.robot.panda import FINGER_OPEN
 from optimus_envs.scene.index import SceneIndex
 from optimus_envs.world_state import Pose
@@ -140,7 +141,7 @@ class CollisionWorld:
         try:
             return np.array([self._entity_id[n] for n in names], dtype=np.int64)
         except KeyError as error:
-            raise KeyError(f"No entity {error}; have {self.entity_names}.") from None
+            raise UnknownNameError(f"No entity {error}; have {self.entity_names}.") from None
 
     def in_collision(
         self,

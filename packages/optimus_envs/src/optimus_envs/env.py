@@ -15,6 +15,8 @@ from optimus_envs.control.ee_delta_pose import EEDeltaPoseController
 from optimus_envs.control.gripper import GripperRamp
 from optimus_envs.control.joint_delta_position import JointDeltaPositionController
 from optimus_envs.control.joint_servo import JointTargetInterpolator
+from optimus_envs.errors import InvalidInputError, OptimusEnvError
+from optimus_envs.planning import ActionScales
 from optimus_envs.rendering import CameraRenderer
 from optimus_envs.robot import panda
 from optimus_envs.scene.builder import (
@@ -58,7 +60,7 @@ STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 MAX_CACHED_MODELS = 16
 
 
-class PhysicsDivergedError(RuntimeError):
+class PhysicsDivergedError(OptimusEnvError, RuntimeError):
     """The simulation produced non-finite values or MuJoCo reset it after an instability."""
 
 
@@ -68,7 +70,9 @@ def _image_shape(image_size: int | tuple[int, int]) -> tuple[int, int]:
     else:
         shape = tuple(int(s) for s in image_size)
     if len(shape) != 2 or min(shape) < 8:
-        raise ValueError(f"image_size must be an int or (height, width) >= 8, got {image_size!r}.")
+        raise InvalidInputError(
+            f"image_size must be an int or (height, width) >= 8, got {image_size!r}."
+        )
     return shape  # type: ignore[return-value]
 
 
@@ -112,27 +116,27 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         tcp_relative_state: bool = False,
     ) -> None:
         if obs_type not in OBS_TYPES:
-            raise ValueError(f"Unknown obs_type {obs_type!r}; choose one of {OBS_TYPES}.")
+            raise InvalidInputError(f"Unknown obs_type {obs_type!r}; choose one of {OBS_TYPES}.")
         if tcp_relative_state and "state" not in obs_type:
-            raise ValueError(
+            raise InvalidInputError(
                 f"tcp_relative_state extends environment_state, which obs_type={obs_type!r} "
                 "has none; use obs_type='state' or 'pixels_agent_pos_state'."
             )
         if control_mode not in CONTROL_MODES:
-            raise ValueError(
+            raise InvalidInputError(
                 f"Unknown control_mode {control_mode!r}; choose one of {CONTROL_MODES}."
             )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
+            raise InvalidInputError(
                 f"Unknown render_mode {render_mode!r}; choose None or one of "
                 f"{self.metadata['render_modes']}."
             )
         cameras = tuple(task.default_cameras if camera_names is None else camera_names)
         for name in (*cameras, render_camera):
             if name not in CAMERAS:
-                raise ValueError(f"Unknown camera {name!r}; available: {tuple(CAMERAS)}.")
+                raise InvalidInputError(f"Unknown camera {name!r}; available: {tuple(CAMERAS)}.")
         if len(set(cameras)) != len(cameras):
-            raise ValueError(f"camera_names has duplicates: {cameras}.")
+            raise InvalidInputError(f"camera_names has duplicates: {cameras}.")
 
         self.task = task
         self.obs_type = obs_type
@@ -153,6 +157,7 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         self._camera_renderer: CameraRenderer | None = None
         self._video_renderer: CameraRenderer | None = None
         self._variant = -1
+        self._model_token = 0
         self._load_variant(0)
         self._goal = task.goal()
         self._arm_lower = self.model.jnt_range[self._arm_joint_ids, 0].copy()
@@ -218,6 +223,7 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
                 del self._models[next(iter(self._models))]
             self._models[variant] = self._build_model(variant)
         self.model = self._models[variant]
+        self._model_token += 1
         self.data = mujoco.MjData(self.model)
         self.index = SceneIndex.from_model(
             self.model,
@@ -270,7 +276,9 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         options = options or {}
         unknown = set(options) - {"sim_state"}
         if unknown:
-            raise ValueError(f"Unknown reset options {sorted(unknown)}; supported: ['sim_state'].")
+            raise InvalidInputError(
+                f"Unknown reset options {sorted(unknown)}; supported: ['sim_state']."
+            )
         if options.get("sim_state") is not None:
             self.set_sim_state(options["sim_state"])
         else:
@@ -325,17 +333,17 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         try:
             array = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError) as error:
-            raise ValueError(
+            raise InvalidInputError(
                 f"Action must be numeric, castable to float; got {type(action).__name__}: {error}"
             ) from None
         expected = self.action_space.shape
         if array.shape != expected:
-            raise ValueError(
+            raise InvalidInputError(
                 f"Action has shape {array.shape}, expected {expected} for control_mode="
                 f"{self.control_mode!r}."
             )
         if not np.all(np.isfinite(array)):
-            raise ValueError(f"Action contains NaN or inf: {array}.")
+            raise InvalidInputError(f"Action contains NaN or inf: {array}.")
         # Finite out-of-range values are clipped to the documented [-1, 1] box.
         return np.clip(array, -1.0, 1.0)
 
@@ -428,17 +436,17 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         """Restore a vector from :meth:`get_sim_state` exactly (bitwise)."""
         state = np.asarray(sim_state, dtype=np.float64)
         if state.shape != (self.sim_state_size,):
-            raise ValueError(
+            raise InvalidInputError(
                 f"sim_state has shape {state.shape}, expected ({self.sim_state_size},) for "
                 f"{self.task.name} (it must come from get_sim_state() of the same env id)."
             )
         if not np.all(np.isfinite(state)):
-            raise ValueError("sim_state contains NaN or inf; it is corrupt.")
+            raise InvalidInputError("sim_state contains NaN or inf; it is corrupt.")
         servo_end = self._mj_state_size + self._servo.state_size
         if self._has_variants:
             variant = state[servo_end]
             if variant != round(variant) or not 0 <= variant < self.task.num_variants:
-                raise ValueError(
+                raise InvalidInputError(
                     f"sim_state names object variant {variant}, but {self.task.name} has "
                     f"variants 0..{self.task.num_variants - 1}; the state is corrupt or from "
                     "another env id."
@@ -454,6 +462,26 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
     def controller(self) -> EEDeltaPoseController | JointDeltaPositionController:
         """The arm controller of ``control_mode`` (its scales convert actions to motion)."""
         return self._controller
+
+    def action_scales(self) -> ActionScales:
+        """What one unit of action moves in ``control_mode`` (for planners' experts)."""
+        if isinstance(self._controller, EEDeltaPoseController):
+            return ActionScales(
+                self.control_mode,
+                max_translation=self._controller.max_translation,
+                max_rotation=self._controller.max_rotation,
+            )
+        return ActionScales(self.control_mode, max_joint_step=self._controller.max_step.copy())
+
+    @property
+    def model_token(self) -> int:
+        """Changes whenever the env switches to another compiled MuJoCo model (a new
+        object variant), so a planner knows its collision copy is stale."""
+        return self._model_token
+
+    def tcp_position(self) -> np.ndarray:
+        """The TCP's world position now (float64 copy)."""
+        return self.data.xpos[self.index.tcp_body].copy()
 
     # --- controller reference (for experts that replay planned trajectories) ------------
     def control_reference(self) -> np.ndarray:

@@ -75,6 +75,7 @@ class EpisodeRun:
     """
 
     steps: int = 0
+    total_reward: float = 0.0
     success: bool = False
     terminated: bool = False
     truncated: bool = False
@@ -124,7 +125,8 @@ def run_episode(
             gripper.observe(action)
             for observer in observers:
                 observer.on_action(action)
-            observation, _, run.terminated, run.truncated, run.info = env.step(executed)
+            observation, reward, run.terminated, run.truncated, run.info = env.step(executed)
+            run.total_reward += float(reward)
             run.actions.append(action)
             run.executed_actions.append(executed)
             run.steps += 1

@@ -8,6 +8,8 @@ from typing import Any
 
 import gymnasium as gym
 
+from optimus_envs.errors import OptimusEnvError
+
 NAMESPACE = "Optimus"
 
 
@@ -67,7 +69,7 @@ REGISTRATIONS: tuple[EnvRegistration, ...] = (
 ENV_IDS: tuple[str, ...] = tuple(r.env_id for r in REGISTRATIONS)
 
 
-class UnknownEnvIdError(gym.error.NameNotFound, ValueError):
+class UnknownEnvIdError(OptimusEnvError, gym.error.NameNotFound, ValueError):
     """An ``Optimus/...`` id that is not registered."""
 
 

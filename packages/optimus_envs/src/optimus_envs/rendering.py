@@ -11,6 +11,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from optimus_envs.errors import InvalidInputError
 from optimus_envs.robot.panda import VISUAL_GROUP
 from optimus_envs.scene.builder import SCENE_GROUP
 
@@ -26,7 +27,7 @@ class CameraRenderer:
         pretty: bool = False,
     ) -> None:
         if height > model.vis.global_.offheight or width > model.vis.global_.offwidth:
-            raise ValueError(
+            raise InvalidInputError(
                 f"Render size {height}x{width} exceeds the model's offscreen buffer "
                 f"{model.vis.global_.offheight}x{model.vis.global_.offwidth}."
             )

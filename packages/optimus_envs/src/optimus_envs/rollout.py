@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -19,6 +19,8 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from optimus_envs.episode import Act, EpisodeObserver, run_episode
+from optimus_envs.errors import InvalidInputError
 from optimus_envs.registration import ENV_IDS, make
 from optimus_envs.scripted import scripted_stack_actions
 from optimus_envs.video import contact_sheet, write_mp4
@@ -38,6 +40,7 @@ class RolloutSummary:
 
 
 def _actions(env, policy: str, rng: np.random.Generator) -> Iterator[np.ndarray]:
+    """The scripted or random policy's actions, one per step."""
     if policy == "scripted":
         yield from scripted_stack_actions(env.unwrapped)
         while True:  # Hold still with the gripper open once the script is done.
@@ -48,9 +51,22 @@ def _actions(env, policy: str, rng: np.random.Generator) -> Iterator[np.ndarray]
         yield rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
 
 
+class _Progress(EpisodeObserver):
+    """A progress bar over the episode's steps, and each frame's caption."""
+
+    def __init__(self, env_id: str, limit: int | None) -> None:
+        self.bar = tqdm(total=limit, desc=env_id, unit="step")
+        self.labels = ["t=0"]
+
+    def on_step(self, observation: dict, info: dict) -> None:
+        self.bar.update()
+        step = len(self.labels)
+        self.labels.append(f"t={step}" + (" success" if info["is_success"] else ""))
+
+
 def record_rollout(
     env: gym.Env,
-    next_action: Callable[[], np.ndarray],
+    act: Act,
     policy: str,
     seed: int,
     out_dir: Path,
@@ -58,33 +74,29 @@ def record_rollout(
 ) -> RolloutSummary:
     """Run one episode of ``env`` (made with ``render_mode="rgb_array"``) and save it.
 
-    ``next_action`` is called once per step after ``env.reset(seed=seed)``; writes
-    ``rollout.mp4``, ``contact_sheet.png`` and ``summary.json`` to ``out_dir``.
+    ``act`` maps each observation to an action (:func:`optimus_envs.episode.run_episode`);
+    writes ``rollout.mp4``, ``contact_sheet.png`` and ``summary.json`` to ``out_dir``.
     """
     env_id = env.spec.id if env.spec else type(env.unwrapped).__name__
     start = time.perf_counter()
-    env.reset(seed=seed)
-    frames, labels = [env.render()], ["t=0"]
-    limit = max_steps or env.spec.max_episode_steps
-    total_reward, info, steps = 0.0, {"is_success": False}, 0
-    for steps in tqdm(range(1, limit + 1), desc=env_id, unit="step"):
-        _, reward, terminated, truncated, info = env.step(next_action())
-        total_reward += float(reward)
-        frames.append(env.render())
-        labels.append(f"t={steps}" + (" success" if info["is_success"] else ""))
-        if terminated or truncated:
-            break
+    progress = _Progress(env_id, max_steps or (env.spec.max_episode_steps if env.spec else None))
+    try:
+        run = run_episode(
+            env, act, seed=seed, max_steps=max_steps, render=True, observers=[progress]
+        )
+    finally:
+        progress.bar.close()
     wall = time.perf_counter() - start
     out_dir.mkdir(parents=True, exist_ok=True)
-    video = write_mp4(frames, out_dir / "rollout.mp4", fps=env.metadata["render_fps"])
-    sheet = contact_sheet(frames, out_dir / "contact_sheet.png", labels=labels)
+    video = write_mp4(run.frames, out_dir / "rollout.mp4", fps=env.metadata["render_fps"])
+    sheet = contact_sheet(run.frames, out_dir / "contact_sheet.png", labels=progress.labels)
     summary = RolloutSummary(
         env_id,
         policy,
         seed,
-        steps,
-        bool(info["is_success"]),
-        total_reward,
+        run.steps,
+        run.success,
+        run.total_reward,
         wall,
         str(video),
         str(sheet),
@@ -102,11 +114,13 @@ def run_rollout(
 ) -> RolloutSummary:
     """A scripted or random rollout of ``env_id``, saved by :func:`record_rollout`."""
     if policy not in ("scripted", "random"):
-        raise ValueError(f"Unknown policy {policy!r}; choose 'scripted' or 'random'.")
+        raise InvalidInputError(f"Unknown policy {policy!r}; choose 'scripted' or 'random'.")
     env = make(env_id, obs_type="state", render_mode="rgb_array")
     try:
         actions = _actions(env, policy, np.random.default_rng(seed))
-        return record_rollout(env, lambda: next(actions), policy, seed, out_dir, max_steps)
+        return record_rollout(
+            env, lambda observation: next(actions), policy, seed, out_dir, max_steps
+        )
     finally:
         env.close()
 

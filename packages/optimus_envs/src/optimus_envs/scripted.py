@@ -15,6 +15,7 @@ import mink
 import numpy as np
 
 from optimus_envs.env import OptimusEnv
+from optimus_envs.errors import InvalidInputError
 from optimus_envs.tasks.predicates import rests_on
 from optimus_envs.world_state import WorldState
 
@@ -141,7 +142,7 @@ def scripted_stack_actions(
     facts that already hold are skipped.
     """
     if env.control_mode != "ee_delta_pose":
-        raise ValueError("The scripted policy emits ee_delta_pose actions.")
+        raise InvalidInputError("The scripted policy emits ee_delta_pose actions.")
     for fact in env.task.goal():
         _, obj, support = fact
         if rests_on(env.model, env.data, env.index, obj, support):

@@ -9,11 +9,13 @@ import av
 import numpy as np
 from PIL import Image, ImageDraw
 
+from optimus_envs.errors import InvalidInputError
+
 
 def write_mp4(frames: Sequence[np.ndarray], path: Path, fps: int = 20) -> Path:
     """Encode ``(H, W, 3)`` uint8 frames as H.264 mp4."""
     if not frames:
-        raise ValueError("No frames to write.")
+        raise InvalidInputError("No frames to write.")
     height, width = frames[0].shape[:2]
     path.parent.mkdir(parents=True, exist_ok=True)
     with av.open(str(path), mode="w") as container:
@@ -40,7 +42,7 @@ def contact_sheet(
 ) -> Path:
     """A PNG grid of ``num_tiles`` frames spaced evenly through the rollout."""
     if not frames:
-        raise ValueError("No frames for a contact sheet.")
+        raise InvalidInputError("No frames for a contact sheet.")
     picks = np.linspace(0, len(frames) - 1, min(num_tiles, len(frames))).round().astype(int)
     height, width = frames[0].shape[:2]
     rows = int(np.ceil(len(picks) / columns))

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from optimus_envs.errors import InvalidInputError, UnknownNameError
+
 Fact = tuple[str, ...]
 """A ground atom such as ``("On", "cube_1", "cube_0")``."""
 
@@ -20,7 +22,7 @@ Fact = tuple[str, ...]
 def _frozen(values: object, shape: tuple[int, ...]) -> np.ndarray:
     array = np.array(values, dtype=np.float64)
     if array.shape != shape:
-        raise ValueError(f"Expected shape {shape}, got {array.shape}.")
+        raise InvalidInputError(f"Expected shape {shape}, got {array.shape}.")
     array.setflags(write=False)
     return array
 
@@ -37,7 +39,7 @@ class Pose:
         quat = _frozen(self.quaternion, (4,))
         norm = float(np.linalg.norm(quat))
         if not np.isclose(norm, 1.0, atol=1e-6):
-            raise ValueError(f"Pose quaternion must be unit length, got norm {norm:.6f}.")
+            raise InvalidInputError(f"Pose quaternion must be unit length, got norm {norm:.6f}.")
         object.__setattr__(self, "quaternion", quat)
 
     def rotation_matrix(self) -> np.ndarray:
@@ -76,7 +78,7 @@ class BoxGeometry:
 def _frozen_array(values: object, dtype: type, columns: int | None = None) -> np.ndarray:
     array = np.array(values, dtype=dtype)
     if columns is not None and (array.ndim != 2 or array.shape[1] != columns):
-        raise ValueError(f"Expected an (N, {columns}) array, got shape {array.shape}.")
+        raise InvalidInputError(f"Expected an (N, {columns}) array, got shape {array.shape}.")
     array.setflags(write=False)
     return array
 
@@ -106,7 +108,9 @@ class MeshGeometry:
         object.__setattr__(self, "convex_parts", parts)
         grasps = _frozen_array(self.grasps, np.float64)
         if grasps.ndim != 3 or grasps.shape[1:] != (4, 4):
-            raise ValueError(f"grasps must be (N, 4, 4) TCP poses, got shape {grasps.shape}.")
+            raise InvalidInputError(
+                f"grasps must be (N, 4, 4) TCP poses, got shape {grasps.shape}."
+            )
         object.__setattr__(self, "grasps", grasps)
         object.__setattr__(self, "grasp_widths", _frozen_array(self.grasp_widths, np.float64))
 
@@ -191,10 +195,12 @@ class WorldState:
         for obj in self.objects:
             if obj.name == name:
                 return obj
-        raise KeyError(f"No movable object {name!r}; have {[o.name for o in self.objects]}.")
+        raise UnknownNameError(
+            f"No movable object {name!r}; have {[o.name for o in self.objects]}."
+        )
 
     def surface(self, name: str) -> Surface:
         for surface in self.surfaces:
             if surface.name == name:
                 return surface
-        raise KeyError(f"No surface {name!r}; have {[s.name for s in self.surfaces]}.")
+        raise UnknownNameError(f"No surface {name!r}; have {[s.name for s in self.surfaces]}.")

@@ -9,7 +9,8 @@
 # imported (mink, imported by the expert, imports MuJoCo).
 import optimus_envs  # noqa: F401, I001
 
-from optimus_tamp.execution.expert import ExpertFailure, TampExpert
+from optimus_tamp.errors import ExpertFailure, OptimusTampError
+from optimus_tamp.execution.expert import TampExpert
 from optimus_tamp.planner.config import SolverConfig
 from optimus_tamp.planner.results import FailureReason, PlanFailure, PlanResult, TampPlan
 from optimus_tamp.planner.solver import TampSolver
@@ -17,6 +18,7 @@ from optimus_tamp.planner.solver import TampSolver
 __all__ = [
     "ExpertFailure",
     "FailureReason",
+    "OptimusTampError",
     "PlanFailure",
     "PlanResult",
     "SolverConfig",

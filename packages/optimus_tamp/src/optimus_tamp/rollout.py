@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from optimus_envs.registration import make
+from optimus_envs import make
 from optimus_envs.rollout import RolloutSummary, record_rollout
 from optimus_tamp.execution.expert import TampExpert
 
@@ -14,6 +14,8 @@ def expert_rollout(
 ) -> RolloutSummary:
     expert = TampExpert(make(env_id, obs_type="state", render_mode="rgb_array"))
     try:
-        return record_rollout(expert, expert.expert_action, "tamp", seed, out_dir, max_steps)
+        return record_rollout(
+            expert, lambda observation: expert.expert_action(), "tamp", seed, out_dir, max_steps
+        )
     finally:
         expert.close()

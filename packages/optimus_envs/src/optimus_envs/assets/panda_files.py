@@ -10,11 +10,13 @@ import sysconfig
 from dataclasses import dataclass
 from pathlib import Path
 
+from optimus_envs.errors import OptimusEnvError
+
 _RELATIVE_DIR = Path("cmeel.prefix/share/example-robot-data/robots/panda_description")
 _PACKAGE_URI = "package://example-robot-data/robots/panda_description/"
 
 
-class MissingAssetError(FileNotFoundError):
+class MissingAssetError(OptimusEnvError, FileNotFoundError):
     """A robot asset the environments need is not installed."""
 
 

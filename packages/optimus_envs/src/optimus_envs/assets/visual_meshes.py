@@ -23,6 +23,7 @@ import numpy as np
 import trimesh
 
 from optimus_envs.assets.cache import cache_root
+from optimus_envs.errors import MissingFileError
 
 # Bump when the conversion itself changes, so stale caches are not reused.
 _CONVERTER_VERSION = 1
@@ -107,7 +108,7 @@ def load_visual_parts(
     """
     dae_files = sorted(visual_dir.glob("*.dae"))
     if not dae_files:
-        raise FileNotFoundError(f"No .dae visual meshes in {visual_dir}.")
+        raise MissingFileError(f"No .dae visual meshes in {visual_dir}.")
     final_dir = cache_root() / "panda_visual" / _source_key(dae_files, keep_fraction)
     if (final_dir / "manifest.json").is_file():
         return _read_manifest(final_dir)

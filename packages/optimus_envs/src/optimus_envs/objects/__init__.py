@@ -11,6 +11,8 @@ One concept per module:
 - :mod:`~optimus_envs.objects.grasp_validation`: the MuJoCo close-lift-shake test.
 - :mod:`~optimus_envs.objects.acronym`: grasp sets in ACRONYM's HDF5 layout.
 - :mod:`~optimus_envs.objects.shapenet`: real ShapeNet meshes with ACRONYM grasps.
+- :mod:`~optimus_envs.objects.library_object`: ``LibraryObject``, the data a scene uses.
+- :mod:`~optimus_envs.objects.build`: decomposition plus validated grasp file per object.
 - :mod:`~optimus_envs.objects.library`: ``load_object`` / ``load_grasps``, built on
   first use and cached; ``object_set``.
 - :mod:`~optimus_envs.objects.cli`: ``optimus-objects build`` and ``list``.

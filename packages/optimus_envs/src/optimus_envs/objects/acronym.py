@@ -37,6 +37,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from optimus_envs.errors import InvalidInputError
+
 # Hand base to the centre of the finger pads along the hand's +z, in metres. Two independent
 # sources agree: NVlabs/contact_graspnet (same authors, trained on ACRONYM), file
 # gripper_control_points/panda_gripper_coords.yml, puts the finger-pad centres at
@@ -114,17 +116,19 @@ class GraspSet:
     def __post_init__(self) -> None:
         transforms = np.asarray(self.transforms, np.float64)
         if transforms.ndim != 3 or transforms.shape[1:] != (4, 4):
-            raise ValueError(f"GraspSet transforms must be (N, 4, 4), got {transforms.shape}.")
+            raise InvalidInputError(
+                f"GraspSet transforms must be (N, 4, 4), got {transforms.shape}."
+            )
         count = transforms.shape[0]
         success = np.asarray(self.success, np.float64)
         if success.shape != (count,):
-            raise ValueError(f"GraspSet success must be ({count},), got {success.shape}.")
+            raise InvalidInputError(f"GraspSet success must be ({count},), got {success.shape}.")
         object.__setattr__(self, "transforms", transforms)
         object.__setattr__(self, "success", success)
         if self.widths is not None:
             widths = np.asarray(self.widths, np.float64)
             if widths.shape != (count,):
-                raise ValueError(f"GraspSet widths must be ({count},), got {widths.shape}.")
+                raise InvalidInputError(f"GraspSet widths must be ({count},), got {widths.shape}.")
             object.__setattr__(self, "widths", widths)
 
     def __len__(self) -> int:
@@ -171,9 +175,9 @@ def write_acronym_h5(
     qualities = dict(extra_qualities or {})
     for name, values in qualities.items():
         if not name or "/" in name or name == "object_in_gripper":
-            raise ValueError(f"Invalid extra quality name {name!r}.")
+            raise InvalidInputError(f"Invalid extra quality name {name!r}.")
         if np.shape(values) != (count,):
-            raise ValueError(f"Quality {name!r} must be ({count},), got {np.shape(values)}.")
+            raise InvalidInputError(f"Quality {name!r} must be ({count},), got {np.shape(values)}.")
     with h5py.File(path, "w") as f:
         f.create_dataset(TRANSFORMS_KEY, data=acronym_from_tcp(grasps.transforms))
         f.create_dataset(SUCCESS_KEY, data=grasps.success.astype(np.float64))
@@ -200,31 +204,35 @@ def read_acronym_h5(path: str | Path) -> tuple[GraspSet, AcronymObjectInfo]:
     try:
         f = h5py.File(path, "r")
     except OSError as error:
-        raise ValueError(
+        raise InvalidInputError(
             f"{path} is not a readable HDF5 file ({error}); re-download it."
         ) from error
     with f:
         for key in ACRONYM_REQUIRED_KEYS:
             if key not in f or not isinstance(f[key], h5py.Dataset):
-                raise ValueError(_schema_error(path, key, "is missing"))
+                raise InvalidInputError(_schema_error(path, key, "is missing"))
         hand_poses = _read_array(f, path, TRANSFORMS_KEY)
         if hand_poses.ndim != 3 or hand_poses.shape[1:] != (4, 4):
-            raise ValueError(_schema_error(path, TRANSFORMS_KEY, f"has shape {hand_poses.shape}"))
+            raise InvalidInputError(
+                _schema_error(path, TRANSFORMS_KEY, f"has shape {hand_poses.shape}")
+            )
         _check_rigid(path, hand_poses)
         count = hand_poses.shape[0]
         success = _read_array(f, path, SUCCESS_KEY)
         if success.shape != (count,):
-            raise ValueError(_schema_error(path, SUCCESS_KEY, f"has shape {success.shape}"))
+            raise InvalidInputError(_schema_error(path, SUCCESS_KEY, f"has shape {success.shape}"))
         if np.any((success < 0) | (success > 1)):
-            raise ValueError(_schema_error(path, SUCCESS_KEY, "has values outside [0, 1]"))
+            raise InvalidInputError(_schema_error(path, SUCCESS_KEY, "has values outside [0, 1]"))
         widths = None
         if WIDTHS_KEY in f:
             widths = _read_array(f, path, WIDTHS_KEY)
             if widths.shape != (count,):
-                raise ValueError(_schema_error(path, WIDTHS_KEY, f"has shape {widths.shape}"))
+                raise InvalidInputError(
+                    _schema_error(path, WIDTHS_KEY, f"has shape {widths.shape}")
+                )
         gripper = _read_string(f, path, "gripper/type")
         if gripper.lower() not in ("panda", "franka"):
-            raise ValueError(
+            raise InvalidInputError(
                 f"{path}: gripper/type is {gripper!r}; only Franka Panda grasps can be "
                 "converted to our TCP frame."
             )
@@ -248,34 +256,34 @@ def _schema_error(path: Path, key: str, problem: str) -> str:
 def _read_array(f: h5py.File, path: Path, key: str) -> np.ndarray:
     dataset = f[key]
     if not isinstance(dataset, h5py.Dataset) or dataset.dtype.kind not in "biuf":
-        raise ValueError(_schema_error(path, key, "is not numeric"))
+        raise InvalidInputError(_schema_error(path, key, "is not numeric"))
     values = np.asarray(dataset[()], np.float64)
     if not np.all(np.isfinite(values)):
-        raise ValueError(_schema_error(path, key, "has non-finite values"))
+        raise InvalidInputError(_schema_error(path, key, "has non-finite values"))
     return values
 
 
 def _read_positive(f: h5py.File, path: Path, key: str) -> float:
     values = _read_array(f, path, key)
     if values.size != 1 or values.ndim > 1:
-        raise ValueError(_schema_error(path, key, f"has shape {values.shape}, not a scalar"))
+        raise InvalidInputError(_schema_error(path, key, f"has shape {values.shape}, not a scalar"))
     value = float(values.reshape(()))
     if value <= 0:
-        raise ValueError(_schema_error(path, key, f"is {value}, not positive"))
+        raise InvalidInputError(_schema_error(path, key, f"is {value}, not positive"))
     return value
 
 
 def _read_string(f: h5py.File, path: Path, key: str) -> str:
     dataset = f[key]
     if dataset.shape not in ((), (1,)) or dataset.dtype.kind not in "OSU":
-        raise ValueError(_schema_error(path, key, "is not a string"))
+        raise InvalidInputError(_schema_error(path, key, "is not a string"))
     value = dataset[()]
     if isinstance(value, np.ndarray):
         value = value.reshape(-1)[0]
     if isinstance(value, bytes | np.bytes_):
         value = value.decode("utf-8")
     if not isinstance(value, str) or not value:
-        raise ValueError(_schema_error(path, key, "is not a non-empty string"))
+        raise InvalidInputError(_schema_error(path, key, "is not a non-empty string"))
     return value
 
 
@@ -286,4 +294,4 @@ def _check_rigid(path: Path, poses: np.ndarray) -> None:
     proper = np.all(np.linalg.det(rotations) > 0)
     bottom = np.allclose(poses[:, 3, :], [0.0, 0.0, 0.0, 1.0], atol=_ROTATION_ATOL)
     if not (orthonormal and proper and bottom):
-        raise ValueError(_schema_error(path, TRANSFORMS_KEY, "holds non-rigid transforms"))
+        raise InvalidInputError(_schema_error(path, TRANSFORMS_KEY, "holds non-rigid transforms"))

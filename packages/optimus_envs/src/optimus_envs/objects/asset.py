@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
+from optimus_envs.errors import InvalidInputError
+
 RGBA = tuple[float, float, float, float]
 
 
@@ -26,7 +28,9 @@ class Material:
 
     def __post_init__(self) -> None:
         if self.density <= 0 or self.friction <= 0:
-            raise ValueError(f"Material {self.name!r}: density and friction must be positive.")
+            raise InvalidInputError(
+                f"Material {self.name!r}: density and friction must be positive."
+            )
 
 
 def mesh_hash(mesh: trimesh.Trimesh) -> str:

@@ -28,6 +28,7 @@ from types import MappingProxyType
 import numpy as np
 import trimesh
 
+from optimus_envs.errors import UnknownNameError
 from optimus_envs.objects import shapes
 from optimus_envs.objects.asset import RGBA, Material, ObjectAsset
 
@@ -200,7 +201,7 @@ def catalog_object(name: str, seed: int = CATALOG_SEED) -> ObjectAsset:
         return by_name[name]
     except KeyError:
         valid = ", ".join(sorted(by_name))
-        raise KeyError(f"Unknown catalog object {name!r}. Valid names: {valid}.") from None
+        raise UnknownNameError(f"Unknown catalog object {name!r}. Valid names: {valid}.") from None
 
 
 _ALL_NAMES = tuple(

@@ -21,13 +21,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from optimus_envs.objects.library import (
-    ObjectBuildReport,
-    build_object,
-    library_dir,
-    library_source,
-    object_set,
-)
+from optimus_envs.objects.build import ObjectBuildReport, build_object, library_dir
+from optimus_envs.objects.library import library_source, object_set
 
 
 def _build_one(name: str) -> ObjectBuildReport:

@@ -22,6 +22,7 @@ import numpy as np
 import trimesh
 
 from optimus_envs.assets.cache import cache_root
+from optimus_envs.errors import InvalidInputError
 from optimus_envs.objects.asset import mesh_hash
 
 DECOMPOSITION_VERSION = 1
@@ -102,12 +103,12 @@ def _load(path: Path, digest: str) -> ConvexDecomposition:
             parts = tuple(archive[f"part_{i}"] for i in range(count))
             used_coacd = bool(archive["used_coacd"])
     except (OSError, KeyError, ValueError) as error:
-        raise ValueError(
+        raise InvalidInputError(
             f"The cached decomposition {path} is corrupt ({error}). Delete it and rebuild "
             "with `optimus-objects build`."
         ) from None
     if not parts or any(p.ndim != 2 or p.shape[1] != 3 or len(p) < 4 for p in parts):
-        raise ValueError(f"The cached decomposition {path} has malformed parts; delete it.")
+        raise InvalidInputError(f"The cached decomposition {path} has malformed parts; delete it.")
     return ConvexDecomposition(digest, parts, used_coacd)
 
 
@@ -121,7 +122,7 @@ def decompose(
     if path.exists():
         return _load(path, digest)
     if not mesh.is_watertight:
-        raise ValueError(
+        raise InvalidInputError(
             "Convex decomposition needs a watertight mesh; repair it first (for example "
             "with manifold3d) or drop the object."
         )

@@ -22,13 +22,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from optimus_envs.contacts import in_contact
 from optimus_envs.control.gripper import GripperRamp
 from optimus_envs.objects.asset import ObjectAsset
 from optimus_envs.objects.decomposition import ConvexDecomposition
 from optimus_envs.objects.gripper_model import GripperIndex, add_floating_gripper
+from optimus_envs.objects.mjspec import add_mesh_object
 from optimus_envs.robot import panda
-from optimus_envs.scene.builder import add_mesh_object
-from optimus_envs.tasks.predicates import in_contact
 
 OBJECT_BODY = "object"
 SUPPORT_GEOM = "support_plane"

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from optimus_envs.errors import InvalidInputError
 from optimus_envs.robot import panda
 
 PREFIX = "gripper/"
@@ -70,7 +71,9 @@ class GripperIndex:
 def body_id(model: mujoco.MjModel, name: str) -> int:
     index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
     if index < 0:
-        raise ValueError(f"The model has no body {name!r}; build it with add_floating_gripper.")
+        raise InvalidInputError(
+            f"The model has no body {name!r}; build it with add_floating_gripper."
+        )
     return index
 
 

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from optimus_envs.errors import InvalidInputError, MissingFileError
 from optimus_envs.objects.acronym import AcronymObjectInfo, GraspSet, read_acronym_h5
 from optimus_envs.objects.asset import Material, ObjectAsset
 
@@ -64,7 +65,7 @@ def shapenet_dirs() -> tuple[Path, Path] | None:
     for name, value in values.items():
         path = Path(value).expanduser()
         if not path.is_dir():
-            raise FileNotFoundError(
+            raise MissingFileError(
                 f"{name}={value!r} is not a directory. Point it at the extracted data "
                 f"(see optimus_envs.objects.shapenet for the layout) or unset it."
             )
@@ -96,7 +97,7 @@ def load_shapenet_assets(
             continue
         grasps, info = read_acronym_h5(grasp_file)
         if Path(info.mesh_file).stem != model_id:
-            raise ValueError(
+            raise InvalidInputError(
                 f"{grasp_file}: object/file {info.mesh_file!r} is not model {model_id!r} of "
                 "the file name; the file is mislabelled, re-download it."
             )
@@ -125,7 +126,7 @@ def object_frame_transform(mesh: trimesh.Trimesh, up: Sequence[float] = DEFAULT_
     """
     up = np.asarray(up, np.float64)
     if up.shape != (3,) or np.linalg.norm(up) < 1e-9:
-        raise ValueError(f"Up vector must be a non-zero 3-vector, got {up}.")
+        raise InvalidInputError(f"Up vector must be a non-zero 3-vector, got {up}.")
     transform = trimesh.geometry.align_vectors(up / np.linalg.norm(up), [0.0, 0.0, 1.0])
     vertices = trimesh.transform_points(mesh.vertices, transform)
     low, high = vertices.min(axis=0), vertices.max(axis=0)
@@ -146,7 +147,7 @@ def _parse_grasp_name(grasp_file: Path) -> tuple[str, str]:
             raise ValueError
         float(parts[2])
     except ValueError:
-        raise ValueError(
+        raise InvalidInputError(
             f"{grasp_file}: not an ACRONYM grasp file name <Category>_<ShapeNetId>_<scale>.h5; "
             "rename it or remove it from the grasp directory."
         ) from None
@@ -159,7 +160,7 @@ def _load_object(
     """The scaled mesh in our object frame and that frame's pose of the mesh file's frame."""
     mesh_path = shapenet_dir / info.mesh_file
     if not mesh_path.is_file():
-        raise FileNotFoundError(
+        raise MissingFileError(
             f"{grasp_file} needs the mesh {mesh_path}, which is missing. Put ShapeNetSem's "
             f"watertight meshes under ${SHAPENET_DIR_ENV_VAR}/meshes/<Category>/<id>.obj "
             "(see optimus_envs.objects.shapenet)."
@@ -213,7 +214,7 @@ def _read_up_vectors(metadata_csv: Path) -> dict[str, tuple[float, float, float]
             except ValueError:
                 vector = ()
             if len(vector) != 3 or not any(vector):
-                raise ValueError(
+                raise InvalidInputError(
                     f"{metadata_csv}: model {model_id} has up vector {text!r}, expected three "
                     "comma-separated numbers; fix or remove the row."
                 )

@@ -29,6 +29,8 @@ import manifold3d
 import numpy as np
 import trimesh
 
+from optimus_envs.errors import InvalidInputError
+
 Manifold = manifold3d.Manifold
 CrossSection = manifold3d.CrossSection
 
@@ -134,7 +136,7 @@ def _lathe_cavity(
     # rim height matters: an inset vertex exactly in the rim plane leaves micron slivers there.
     (r0, z0), (r1, z1) = outline[-2], outline[-1]
     if z1 - z0 <= 0.3 * np.hypot(r1 - r0, z1 - z0):
-        raise ValueError("A vessel outline must end in a rising segment (the rim wall).")
+        raise InvalidInputError("A vessel outline must end in a rising segment (the rim wall).")
     rise = 3 * wall
     right = [*outline[:-1], (r1 + (r1 - r0) * rise / (z1 - z0), z1 + rise)]
     # Mirror the half profile so the inset does not treat the axis as a surface, then keep r >= 0.

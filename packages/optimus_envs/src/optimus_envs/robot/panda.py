@@ -22,6 +22,7 @@ import numpy as np
 
 from optimus_envs.assets.panda_files import PandaFiles, find_panda_files
 from optimus_envs.assets.visual_meshes import load_visual_parts
+from optimus_envs.errors import InvalidInputError
 
 ARM_JOINT_NAMES: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
 FINGER_JOINT_NAMES: tuple[str, ...] = ("panda_finger_joint1", "panda_finger_joint2")
@@ -93,7 +94,7 @@ def _load_urdf_spec(files: PandaFiles) -> mujoco.MjSpec:
     )
     urdf, count = re.subn(r"(<robot\b[^>]*>)", r"\1" + compiler, urdf, count=1)
     if count != 1:
-        raise ValueError(f"{files.urdf} does not look like a URDF (no <robot> element).")
+        raise InvalidInputError(f"{files.urdf} does not look like a URDF (no <robot> element).")
     spec = mujoco.MjSpec.from_string(urdf)
     # Keep the contype=conaffinity=0 geoms added below; discardvisual would drop them.
     spec.compiler.discardvisual = False

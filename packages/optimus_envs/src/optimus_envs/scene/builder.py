@@ -5,15 +5,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from optimus_envs.objects.asset import ObjectAsset
-from optimus_envs.objects.decomposition import ConvexDecomposition
+from optimus_envs.errors import InvalidInputError
+from optimus_envs.objects.mjspec import SCENE_GROUP, add_mesh_object
 from optimus_envs.scene.elements import BoxObjectSpec, CameraSpec, FixedBoxSpec, MeshObjectSpec
-
-# Geom group shared by the objects and fixed scene boxes: both collide and are rendered.
-SCENE_GROUP = 0
-# Convex collision parts of mesh objects: they collide but are hidden (MuJoCo's default
-# visualisation shows groups 0-2), the visual mesh shows instead.
-HIDDEN_COLLISION_GROUP = 3
 
 
 def _look_at_quat(pos: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
@@ -34,7 +28,9 @@ def _look_at_quat(pos: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.nda
 def add_camera(spec: mujoco.MjSpec, camera: CameraSpec) -> None:
     parent = spec.worldbody if camera.body is None else spec.body(camera.body)
     if parent is None:
-        raise ValueError(f"Camera {camera.name!r} is mounted on unknown body {camera.body!r}.")
+        raise InvalidInputError(
+            f"Camera {camera.name!r} is mounted on unknown body {camera.body!r}."
+        )
     # A body camera's "up" is the body's -x, so the wrist view is upright when the hand
     # points down with its x axis forward; world cameras use world z.
     up = np.array([0.0, 0.0, 1.0]) if camera.body is None else np.array([-1.0, 0.0, 0.0])
@@ -85,51 +81,6 @@ def add_box_object(spec: mujoco.MjSpec, obj: BoxObjectSpec) -> None:
         condim=4,
         group=SCENE_GROUP,
     )
-
-
-def add_mesh_object(
-    spec: mujoco.MjSpec,
-    name: str,
-    asset: ObjectAsset,
-    decomposition: ConvexDecomposition,
-    rgba: tuple[float, float, float, float],
-) -> mujoco.MjsBody:
-    """A free-floating mesh object: its visual mesh, and one convex geom per CoACD part.
-
-    The parts share the object's mass in proportion to their volume, so the body's mass
-    is the solid's even where CoACD's hulls overlap slightly.
-    """
-    body = spec.worldbody.add_body(name=name)
-    body.add_freejoint(name=f"{name}_joint")
-    spec.add_mesh(
-        name=f"{name}_visual",
-        uservert=np.asarray(asset.mesh.vertices, np.float32).ravel().tolist(),
-        userface=np.asarray(asset.mesh.faces, np.int32).ravel().tolist(),
-    )
-    body.add_geom(
-        name=f"{name}_visual",
-        type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname=f"{name}_visual",
-        rgba=list(rgba),
-        contype=0,
-        conaffinity=0,
-        density=0.0,
-        group=SCENE_GROUP,
-    )
-    volumes = np.array([hull.volume for hull in decomposition.hulls()])
-    for index, (part, volume) in enumerate(zip(decomposition.parts, volumes, strict=True)):
-        spec.add_mesh(name=f"{name}_part{index}", uservert=part.ravel().tolist())
-        body.add_geom(
-            name=f"{name}_part{index}",
-            type=mujoco.mjtGeom.mjGEOM_MESH,
-            meshname=f"{name}_part{index}",
-            rgba=list(rgba),
-            mass=asset.mass * float(volume / volumes.sum()),
-            friction=[asset.material.friction, 0.005, 0.0001],
-            condim=4,
-            group=HIDDEN_COLLISION_GROUP,
-        )
-    return body
 
 
 def add_object(spec: mujoco.MjSpec, obj: BoxObjectSpec | MeshObjectSpec) -> None:

@@ -5,10 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from optimus_envs.errors import InvalidInputError
+
 if TYPE_CHECKING:
     from optimus_envs.objects.asset import ObjectAsset
     from optimus_envs.objects.decomposition import ConvexDecomposition
-    from optimus_envs.objects.library import LibraryObject
+    from optimus_envs.objects.library_object import LibraryObject
 
 Vec3 = tuple[float, float, float]
 RGBA = tuple[float, float, float, float]
@@ -26,7 +28,7 @@ class BoxObjectSpec:
 
     def __post_init__(self) -> None:
         if min(self.half_extents) <= 0 or self.mass <= 0:
-            raise ValueError(f"{self.name}: half-extents and mass must be positive.")
+            raise InvalidInputError(f"{self.name}: half-extents and mass must be positive.")
 
 
 @dataclass(frozen=True, eq=False)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from optimus_envs.errors import InvalidInputError, UnknownNameError
 from optimus_envs.robot import panda
 
 
@@ -14,7 +15,7 @@ def _ids(model: mujoco.MjModel, kind: mujoco.mjtObj, names: tuple[str, ...]) -> 
     ids = np.array([mujoco.mj_name2id(model, kind, name) for name in names], dtype=np.int64)
     if (ids < 0).any():
         missing = [n for n, i in zip(names, ids, strict=True) if i < 0]
-        raise ValueError(f"Model lacks {kind.name} {missing}.")
+        raise InvalidInputError(f"Model lacks {kind.name} {missing}.")
     return ids
 
 
@@ -80,4 +81,4 @@ class SceneIndex:
         try:
             return self.object_names.index(name)
         except ValueError:
-            raise KeyError(f"No object {name!r}; have {list(self.object_names)}.") from None
+            raise UnknownNameError(f"No object {name!r}; have {list(self.object_names)}.") from None

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from optimus_envs.errors import InvalidInputError, SceneSamplingError
 from optimus_envs.scene.elements import FixedBoxSpec, ObjectSpec
 from optimus_envs.world_state import Fact
 
@@ -69,7 +70,9 @@ class Task(ABC):
 
     def _check_variant(self, variant: int) -> None:
         if not 0 <= variant < self.num_variants:
-            raise ValueError(f"{self.name} has variants 0..{self.num_variants - 1}; got {variant}.")
+            raise InvalidInputError(
+                f"{self.name} has variants 0..{self.num_variants - 1}; got {variant}."
+            )
 
     @abstractmethod
     def goal(self) -> tuple[Fact, ...]:
@@ -112,7 +115,7 @@ def sample_separated_positions(
                 break
         if len(points) == len(radii):
             return points
-    raise RuntimeError(
+    raise SceneSamplingError(
         f"Could not place {len(radii)} objects without overlap in {max_tries} tries; "
         "the sampling regions are too small for these objects."
     )

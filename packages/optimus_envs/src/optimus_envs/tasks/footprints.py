@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from optimus_envs.errors import SceneSamplingError
+
 Region = tuple[float, float, float, float]  # x0, x1, y0, y1
 
 
@@ -75,7 +77,7 @@ def sample_footprints(
             placed.append(candidate)
         if len(placed) == len(half_sizes):
             return placed
-    raise RuntimeError(
+    raise SceneSamplingError(
         f"Could not lay out {len(half_sizes)} objects without overlap in {max_tries} tries; "
         "the regions are too small for these objects."
     )

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from optimus_envs.errors import InvalidInputError
 from optimus_envs.objects.catalog import TASK_OBJECTS
 from optimus_envs.objects.library import load_object, object_set
 from optimus_envs.scene.elements import BinSpec, FixedBoxSpec, MeshObjectSpec
@@ -199,7 +200,7 @@ class MultiPickPlaceTask(_BinsTask):
 
     def __init__(self, num_objects: int) -> None:
         if not 2 <= num_objects <= 4:
-            raise ValueError(f"num_objects must be 2, 3 or 4, got {num_objects}.")
+            raise InvalidInputError(f"num_objects must be 2, 3 or 4, got {num_objects}.")
         bins = tuple(_bin(i) for i in range(num_objects))
         super().__init__(MULTI_OBJECT_ROLES[:num_objects], bins)
         self.name = {2: "PickPlaceTwo", 3: "PickPlaceThree", 4: "PickPlaceFour"}[num_objects]

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from optimus_envs.contacts import in_contact
+from optimus_envs.errors import InvalidInputError, UnknownNameError
 from optimus_envs.scene.index import SceneIndex
 from optimus_envs.world_state import Fact
 
@@ -50,22 +52,6 @@ class _OrientedBox:
         )
 
 
-def _contact_geoms(data: mujoco.MjData) -> np.ndarray:
-    return np.asarray(data.contact.geom[: data.ncon]).reshape(-1, 2)
-
-
-def in_contact(data: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) -> bool:
-    """Whether any geom of ``geoms_a`` touches any geom of ``geoms_b`` (penetration or touch)."""
-    pairs = _contact_geoms(data)
-    if pairs.size == 0:
-        return False
-    dist = np.asarray(data.contact.dist[: data.ncon])
-    touching = dist <= 1e-3
-    a0, a1 = np.isin(pairs[:, 0], geoms_a), np.isin(pairs[:, 1], geoms_a)
-    b0, b1 = np.isin(pairs[:, 0], geoms_b), np.isin(pairs[:, 1], geoms_b)
-    return bool(np.any(touching & ((a0 & b1) | (a1 & b0))))
-
-
 def _finger_geoms(model: mujoco.MjModel, index: SceneIndex, finger: int) -> np.ndarray:
     return np.flatnonzero(
         (model.geom_bodyid == index.finger_bodies[finger]) & (model.geom_contype != 0)
@@ -97,10 +83,12 @@ def _object_box(model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, n
 def _support_box(model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, name: str):
     if name in index.object_names:
         if not _is_box_object(model, index, name):
-            raise ValueError(f"{name!r} is a mesh object; only blocks and surfaces support others.")
+            raise InvalidInputError(
+                f"{name!r} is a mesh object; only blocks and surfaces support others."
+            )
         return _object_box(model, data, index, name)
     if name not in index.surface_names:
-        raise KeyError(f"{name!r} is neither an object nor a surface of this scene.")
+        raise UnknownNameError(f"{name!r} is neither an object nor a surface of this scene.")
     geom = index.surface_geoms[index.surface_names.index(name)]
     return _OrientedBox(
         position=data.geom_xpos[geom].copy(),
@@ -195,7 +183,7 @@ def fact_holds(model: mujoco.MjModel, data: mujoco.MjData, index: SceneIndex, fa
     """Evaluate one goal fact physically. Supported: ``("On", upper, support)``."""
     if fact[0] == "On" and len(fact) == 3:
         return rests_on(model, data, index, fact[1], fact[2])
-    raise ValueError(f"Unsupported goal fact {fact!r}; goals are ('On', object, support).")
+    raise InvalidInputError(f"Unsupported goal fact {fact!r}; goals are ('On', object, support).")
 
 
 def goal_reached(

@@ -10,6 +10,7 @@ import itertools
 
 import numpy as np
 
+from optimus_envs.errors import InvalidInputError
 from optimus_envs.scene.elements import BoxObjectSpec, FixedBoxSpec
 from optimus_envs.scene.layout import TABLE, TABLE_TOP_Z, WORKSPACE_CENTER
 from optimus_envs.tasks.base import ObjectPlacement, Task, sample_separated_positions
@@ -33,7 +34,7 @@ BLOCK_COLOURS: tuple[tuple[str, tuple[float, float, float, float]], ...] = (
 
 def make_blocks(num_blocks: int) -> tuple[BoxObjectSpec, ...]:
     if not 2 <= num_blocks <= MAX_BLOCKS:
-        raise ValueError(f"num_blocks must be in [2, {MAX_BLOCKS}], got {num_blocks}.")
+        raise InvalidInputError(f"num_blocks must be in [2, {MAX_BLOCKS}], got {num_blocks}.")
     blocks = []
     for i in range(num_blocks):
         h = BASE_HALF_EXTENT if i == 0 else BLOCK_HALF_EXTENT

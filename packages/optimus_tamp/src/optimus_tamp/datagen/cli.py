@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 
 from optimus_tamp.datagen.config import DatagenConfig
+from optimus_tamp.errors import InvalidInputError
 
 
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
@@ -73,12 +74,12 @@ def _cameras(names: list[str] | None) -> tuple[str, ...] | None:
     if names == ["none"]:
         return ()
     if "none" in names:
-        raise ValueError("--cameras none cannot be combined with camera names.")
+        raise InvalidInputError("--cameras none cannot be combined with camera names.")
     return tuple(names)
 
 
 def config_from_args(args: argparse.Namespace) -> DatagenConfig:
-    from optimus_envs.registration import ENV_IDS, UnknownEnvIdError
+    from optimus_envs import ENV_IDS, UnknownEnvIdError
 
     if args.env not in ENV_IDS:
         valid = ", ".join(ENV_IDS)

@@ -9,6 +9,7 @@ from typing import Any
 
 from optimus_tamp.datagen.filters import DEFAULT_WORKSPACE, WorkspaceBox
 from optimus_tamp.datagen.noise import ActionNoise
+from optimus_tamp.errors import DatasetConflictError, InvalidInputError
 
 
 @dataclass(frozen=True)
@@ -46,11 +47,11 @@ class DatagenConfig:
 
     def __post_init__(self) -> None:
         if self.num_demos < 1:
-            raise ValueError(f"--num-demos must be at least 1, got {self.num_demos}.")
+            raise InvalidInputError(f"--num-demos must be at least 1, got {self.num_demos}.")
         if self.workers < 1:
-            raise ValueError(f"--workers must be at least 1, got {self.workers}.")
+            raise InvalidInputError(f"--workers must be at least 1, got {self.workers}.")
         if not 0.0 <= self.validation_fraction < 1.0:
-            raise ValueError("The validation fraction must be in [0, 1).")
+            raise InvalidInputError("The validation fraction must be in [0, 1).")
         ActionNoise(self.action_noise, self.action_noise_rotation)  # validates the stds
 
     @property
@@ -114,7 +115,7 @@ def check_or_write_identity(config: DatagenConfig) -> None:
         previous = json.loads(path.read_text())
         if previous != identity:
             changed = sorted(k for k in identity if previous.get(k) != identity[k])
-            raise ValueError(
+            raise InvalidInputError(
                 f"{config.work_dir} holds an interrupted run with different settings "
                 f"({', '.join(changed)}). Rerun with the same arguments to resume, or delete "
                 "that directory to start over."
@@ -149,7 +150,7 @@ def check_dataset_settings(config: DatagenConfig, root: Path) -> None:
         details = ", ".join(
             f"{k}: {recorded.get(k)!r} there, {wanted.get(k)!r} asked" for k in changed
         )
-        raise FileExistsError(
+        raise DatasetConflictError(
             f"{root} already holds a finished dataset made with other settings ({details}); "
             "choose another --out, or delete it to regenerate."
         )

@@ -21,21 +21,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from optimus_envs.env import PhysicsDivergedError
+from optimus_envs import EpisodeObserver, GripperChanges, PhysicsDivergedError, run_episode
 from optimus_tamp.datagen.filters import WorkspaceBox, tcp_path_length
 from optimus_tamp.datagen.noise import ActionNoise
+from optimus_tamp.errors import ReplayMismatch
 from optimus_tamp.execution.expert import ExpertFailure, TampExpert
-
-
-def count_gripper_changes(actions: np.ndarray) -> int:
-    """How often one episode's gripper command (the last action dim) flips between open
-    and close.
-
-    A plan with ``n`` grasps has ``2n``; more means the expert let go and grasped again (a
-    replan after a slip), which is what a policy learns opening from.
-    """
-    closed = actions[:, -1] > 0
-    return int(np.count_nonzero(closed[1:] != closed[:-1]))
 
 
 @dataclass
@@ -73,10 +63,28 @@ class EpisodeRecord:
 
     @property
     def gripper_changes(self) -> int:
-        return count_gripper_changes(self.actions)
+        """Changes of the commanded gripper: ``2n`` for a plan with ``n`` grasps; more
+        means the expert let go and grasped again (a replan after a slip)."""
+        return GripperChanges.of(self.actions)
 
     def in_workspace(self, box: WorkspaceBox) -> bool:
         return box.contains(self.tcp_positions)
+
+
+class _TcpPath(EpisodeObserver):
+    """The initial simulator state and the TCP's path, for filters and the replay."""
+
+    def __init__(self, env: gym.Env) -> None:
+        self.base = env.unwrapped
+        self.initial_sim_state = np.empty(0)
+        self.points: list[np.ndarray] = []
+
+    def on_reset(self, env: gym.Env, observation: dict[str, Any]) -> None:
+        self.initial_sim_state = self.base.get_sim_state()
+        self.points = [self.base.tcp_position()]
+
+    def on_step(self, observation: dict[str, Any], info: dict[str, Any]) -> None:
+        self.points.append(self.base.tcp_position())
 
 
 def run_expert_episode(
@@ -85,46 +93,40 @@ def run_expert_episode(
     """Reset with ``seed`` and let the expert act until the episode ends, stepping with
     its actions perturbed by ``noise`` (none by default)."""
     started = time.perf_counter()
-    base = expert.unwrapped
     noise = noise or ActionNoise()
     rng = noise.generator(seed)
-    expert.reset(seed=seed)
-    initial = base.get_sim_state()
-    actions, executed, tcp = [], [], [base.agent_pos()[:3].astype(np.float64)]
-    info: dict[str, Any] = {"is_success": False, "expert": expert.expert_info()}
+    path = _TcpPath(expert)
+    run = run_episode(
+        expert,
+        lambda observation: expert.expert_action(),
+        seed=seed,
+        perturb=lambda action: noise.perturb(action, rng),
+        observers=[path],
+        stop_on=(ExpertFailure, PhysicsDivergedError),
+    )
     failure = reason = None
-    try:
-        while True:
-            action = expert.expert_action()
-            stepped = noise.perturb(action, rng)
-            _, _, terminated, truncated, info = expert.step(stepped)
-            actions.append(action)
-            executed.append(stepped)
-            tcp.append(base.data.xpos[base.index.tcp_body].copy())
-            if terminated or truncated:
-                if truncated and not info["is_success"]:
-                    failure, reason = "the episode ran out of steps", "truncated"
-                break
-    except ExpertFailure as error:  # planning failed or replans ran out
-        failure, reason = str(error), expert.expert.failure_reason
-        info = {"is_success": False, "expert": expert.expert_info()}
-    except PhysicsDivergedError as error:
-        failure, reason = str(error), "physics_diverged"
-        info = {"is_success": False, "expert": expert.expert_info()}
-    stats = info["expert"]
-    shape = (len(actions), *expert.action_space.shape)
+    if isinstance(run.error, ExpertFailure):  # planning failed or replans ran out
+        failure, reason = str(run.error), expert.expert.failure_reason
+    elif isinstance(run.error, PhysicsDivergedError):
+        failure, reason = str(run.error), "physics_diverged"
+    elif run.truncated and not run.success:
+        failure, reason = "the episode ran out of steps", "truncated"
+    stats = expert.expert_info()
+    shape = (run.steps, *expert.action_space.shape)
     return EpisodeRecord(
         seed=seed,
-        success=bool(info["is_success"]),
+        success=run.success,
         failure=failure or stats.get("failure"),
         failure_reason=reason,
-        initial_sim_state=initial,
-        final_sim_state=base.get_sim_state(),
-        actions=np.array(actions, dtype=np.float32).reshape(shape),
+        initial_sim_state=path.initial_sim_state,
+        final_sim_state=expert.unwrapped.get_sim_state(),
+        actions=np.array(run.actions, dtype=np.float32).reshape(shape),
         executed_actions=(
-            np.array(executed, dtype=np.float32).reshape(shape) if noise.enabled else None
+            np.array(run.executed_actions, dtype=np.float32).reshape(shape)
+            if noise.enabled
+            else None
         ),
-        tcp_positions=np.array(tcp),
+        tcp_positions=np.array(path.points),
         plan_time_s=float(stats["plan_time_s"]),
         plan_cost=float(stats["cost"]),
         replans=int(stats["replans"]),
@@ -143,10 +145,6 @@ class Frame:
     action: np.ndarray  # the label
     executed_action: np.ndarray  # what the env was stepped with
     sim_state: np.ndarray
-
-
-class ReplayMismatch(RuntimeError):
-    """A replay did not reproduce the recorded episode (the env is not deterministic)."""
 
 
 def replay_episode(env: gym.Env, record: EpisodeRecord) -> Iterator[Frame]:

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from optimus_tamp.errors import InvalidInputError
+
 
 @dataclass(frozen=True)
 class WorkspaceBox:
@@ -51,7 +53,7 @@ class PathLengthFilter:
     def fit(cls, lengths: list[float] | np.ndarray, sigmas: float = 2.0) -> PathLengthFilter:
         values = np.asarray(lengths, dtype=float)
         if values.size == 0:
-            raise ValueError("Cannot fit the path-length filter on no demonstrations.")
+            raise InvalidInputError("Cannot fit the path-length filter on no demonstrations.")
         return cls(float(values.mean()), float(values.std()), sigmas)
 
     def keeps(self, length: float) -> bool:

@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from optimus_envs.dataset_schema import EPISODE_COLUMNS, TRAIN_SPLIT, VALIDATION_SPLIT
 from optimus_tamp.datagen import worker
 from optimus_tamp.datagen.atomic import TEMP_PREFIX, remove_stale_temporaries
 from optimus_tamp.datagen.config import (
@@ -46,6 +47,7 @@ from optimus_tamp.datagen.config import (
 from optimus_tamp.datagen.episode import EpisodeRecord
 from optimus_tamp.datagen.filters import PathLengthFilter
 from optimus_tamp.datagen.records import load_records
+from optimus_tamp.errors import DatasetConflictError, DemoShortfallError
 
 HDF5_NAME = "robomimic.hdf5"
 SUMMARY_NAME = "datagen_summary.json"
@@ -150,7 +152,7 @@ def generate(config: DatagenConfig) -> DatagenSummary:
     if _is_complete_dataset(config.out) and not config.work_dir.exists():
         return _existing_summary(config, summary)
     if config.out.exists() and not config.work_dir.exists():
-        raise FileExistsError(
+        raise DatasetConflictError(
             f"{config.out} exists but is not a finished Optimus dataset; choose another --out "
             "or delete it."
         )
@@ -218,7 +220,7 @@ def _plan_phase(
                 next_shard += 1
             if not in_flight:
                 _fill_summary(summary, [s for v in summaries.values() for s in v], config)
-                raise RuntimeError(
+                raise DemoShortfallError(
                     f"Only {len(kept)} of {config.num_demos} demos passed the filters after "
                     f"{summary.attempted} episodes (the --max-episodes limit); failures by "
                     f"reason: {summary.failures}, left the workspace: "
@@ -383,18 +385,19 @@ def _add_episode_columns(
     import pandas as pd
 
     env_kwargs = json.dumps(config.env_kwargs(config.dataset_obs_type), sort_keys=True)
+    columns = EPISODE_COLUMNS
     by_index = {
         i: {
-            "gen/seed": r.seed,
-            "gen/split": "validation" if i in validation else "train",
-            "gen/env_id": config.env_id,
-            "gen/env_kwargs": env_kwargs,
-            "gen/datagen_seed": config.seed,
-            "gen/plan_time_s": r.plan_time_s,
-            "gen/plan_cost": r.plan_cost,
-            "gen/replans": r.replans,
-            "gen/skeleton": json.dumps(list(r.skeleton)),
-            "gen/path_length_m": r.path_length,
+            columns.seed: r.seed,
+            columns.split: VALIDATION_SPLIT if i in validation else TRAIN_SPLIT,
+            columns.env_id: config.env_id,
+            columns.env_kwargs: env_kwargs,
+            columns.datagen_seed: config.seed,
+            columns.plan_time_s: r.plan_time_s,
+            columns.plan_cost: r.plan_cost,
+            columns.replans: r.replans,
+            columns.skeleton: json.dumps(list(r.skeleton)),
+            columns.path_length_m: r.path_length,
         }
         for i, r in enumerate(records)
     }
@@ -411,13 +414,13 @@ def _is_complete_dataset(path: Path) -> bool:
 def _existing_summary(config: DatagenConfig, summary: DatagenSummary) -> DatagenSummary:
     previous = json.loads((config.out / SUMMARY_NAME).read_text())
     if previous["env_id"] != config.env_id or previous["requested"] != config.num_demos:
-        raise FileExistsError(
+        raise DatasetConflictError(
             f"{config.out} already holds a finished dataset of {previous['requested']} "
             f"{previous['env_id']} demos; choose another --out."
         )
     check_dataset_settings(config, config.out)
     if config.write_hdf5 and not (config.out / HDF5_NAME).is_file():
-        raise FileExistsError(
+        raise DatasetConflictError(
             f"{config.out} already holds a finished dataset without {HDF5_NAME}; --format hdf5 "
             "writes it only while generating: choose another --out, or delete it to regenerate."
         )

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from optimus_tamp.errors import InvalidInputError
+
 # Mixed into the episode seed so the noise stream is independent of the scene's.
 _NOISE_STREAM = 0x4E6F6973
 
@@ -46,7 +48,7 @@ class ActionNoise:
     def __post_init__(self) -> None:
         for name, value in (("std", self.std), ("rotation std", self.rotation_std)):
             if value is not None and not (np.isfinite(value) and 0.0 <= value <= 0.5):
-                raise ValueError(
+                raise InvalidInputError(
                     f"The action noise {name} must be in [0, 0.5] (normalised action "
                     f"units), got {value}. 0.05 is the usual choice; 0 records clean demos."
                 )

@@ -18,11 +18,24 @@ from typing import Any
 
 import numpy as np
 
+from optimus_envs import GripperChanges
+from optimus_envs.dataset_schema import (
+    ACTION_KEY,
+    EPISODE_COLUMNS,
+    EXECUTED_ACTION_KEY,
+    VALIDATION_SPLIT,
+)
 from optimus_tamp.datagen.config import DATASET_SETTINGS_NAME
-from optimus_tamp.datagen.episode import count_gripper_changes
+from optimus_tamp.errors import DatasetNotFoundError, InvalidInputError
 
 # The episode columns optimus-datagen adds; a dataset without them was made elsewhere.
-_EPISODE_COLUMNS = ("episode_index", "length", "gen/split", "gen/env_id", "gen/replans")
+_EPISODE_COLUMNS = (
+    "episode_index",
+    "length",
+    EPISODE_COLUMNS.split,
+    EPISODE_COLUMNS.env_id,
+    EPISODE_COLUMNS.replans,
+)
 
 
 @dataclass(frozen=True)
@@ -68,14 +81,14 @@ def measure_demo_quality(root: Path) -> DemoQuality:
     episode_files = sorted((root / "meta" / "episodes").rglob("*.parquet"))
     data_files = sorted((root / "data").rglob("*.parquet"))
     if not (root / "meta" / "info.json").is_file() or not episode_files or not data_files:
-        raise FileNotFoundError(
+        raise DatasetNotFoundError(
             f"{root} is not a LeRobot v3 dataset (it needs meta/info.json, meta/episodes/ and "
             "data/ parquet files); pass the root that optimus-datagen --out wrote."
         )
     episodes = pd.concat([pd.read_parquet(p) for p in episode_files], ignore_index=True)
     missing = [c for c in _EPISODE_COLUMNS if c not in episodes.columns]
     if missing:
-        raise ValueError(
+        raise InvalidInputError(
             f"{root} lacks the episode columns {missing}: it was not made by optimus-datagen, "
             "whose gen/* columns this report reads."
         )
@@ -89,16 +102,16 @@ def measure_demo_quality(root: Path) -> DemoQuality:
     task_space = deviation is not None and deviation.shape[1] == 6
     return DemoQuality(
         root=str(root),
-        env_id=str(episodes["gen/env_id"].iloc[0]),
+        env_id=str(episodes[EPISODE_COLUMNS.env_id].iloc[0]),
         episodes=len(episodes),
-        validation_episodes=int((episodes["gen/split"] == "validation").sum()),
+        validation_episodes=int((episodes[EPISODE_COLUMNS.split] == VALIDATION_SPLIT).sum()),
         settings=json.loads(settings_path.read_text()) if settings_path.is_file() else None,
         length_mean=float(episodes["length"].mean()),
         length_p90=float(np.percentile(episodes["length"], 90)),
-        path_length_mean_m=_column(episodes, "gen/path_length_m", np.mean),
-        path_length_max_m=_column(episodes, "gen/path_length_m", np.max),
-        plan_time_median_s=_column(episodes, "gen/plan_time_s", np.median),
-        replanned=int((episodes["gen/replans"] > 0).sum()),
+        path_length_mean_m=_column(episodes, EPISODE_COLUMNS.path_length_m, np.mean),
+        path_length_max_m=_column(episodes, EPISODE_COLUMNS.path_length_m, np.max),
+        plan_time_median_s=_column(episodes, EPISODE_COLUMNS.plan_time_s, np.median),
+        replanned=int((episodes[EPISODE_COLUMNS.replans] > 0).sum()),
         gripper_changes=histogram,
         gripper_changes_mean=float(np.mean(changes)),
         extra_gripper_changes=int(np.count_nonzero(changes > changes.min())),
@@ -114,22 +127,23 @@ def _frames(files: list[Path]) -> tuple[np.ndarray, np.ndarray, np.ndarray | Non
     import pyarrow.parquet as pq
 
     schema = pq.read_schema(files[0])
-    names = ["episode_index", "action"]
-    names += ["executed_action"] if "executed_action" in schema.names else []
+    names = ["episode_index", ACTION_KEY]
+    names += [EXECUTED_ACTION_KEY] if EXECUTED_ACTION_KEY in schema.names else []
     table = pa.concat_tables(pq.read_table(p, columns=names) for p in files)
 
     def matrix(name: str) -> np.ndarray:
         column = table.column(name).combine_chunks()
         return column.flatten().to_numpy().reshape(len(column), -1)
 
-    executed = matrix("executed_action") if "executed_action" in names else None
-    return table.column("episode_index").to_numpy(), matrix("action"), executed
+    executed = matrix(EXECUTED_ACTION_KEY) if EXECUTED_ACTION_KEY in names else None
+    return table.column("episode_index").to_numpy(), matrix(ACTION_KEY), executed
 
 
 def _gripper_changes(index: np.ndarray, actions: np.ndarray, episodes: np.ndarray) -> np.ndarray:
-    """Flips of the gripper command within each episode (never across two)."""
+    """Changes of the commanded gripper within each episode (never across two), counted
+    from the open gripper every episode starts with."""
     if not np.array_equal(np.unique(index), np.sort(episodes)):
-        raise ValueError(
+        raise InvalidInputError(
             "The dataset's frames and its episode metadata list different episodes: the "
             "dataset is corrupt or partly written; regenerate it."
         )
@@ -137,7 +151,7 @@ def _gripper_changes(index: np.ndarray, actions: np.ndarray, episodes: np.ndarra
     index, actions = index[order], actions[order]
     starts = np.flatnonzero(np.diff(index)) + 1
     counts = {
-        int(i[0]): count_gripper_changes(a)
+        int(i[0]): GripperChanges.of(a)
         for i, a in zip(np.split(index, starts), np.split(actions, starts), strict=True)
     }
     return np.array([counts[int(e)] for e in episodes])

@@ -16,10 +16,10 @@ import gymnasium as gym
 import numpy as np
 
 import optimus_envs  # noqa: F401  (registers the ids)
+from optimus_envs.dataset_schema import ROBOT_TYPE, dataset_features, frame_dict, image_key
 from optimus_tamp.datagen.atomic import atomic_directory
 from optimus_tamp.datagen.config import DatagenConfig
 from optimus_tamp.datagen.episode import EpisodeRecord, replay_episode, run_expert_episode
-from optimus_tamp.datagen.features import ROBOT_TYPE, frame_dict, image_key, lerobot_features
 from optimus_tamp.datagen.hdf5 import DemoArrays, write_demo
 from optimus_tamp.datagen.records import save_records
 from optimus_tamp.execution.expert import TampExpert
@@ -93,7 +93,7 @@ def render_shard(shard: int, records: list[EpisodeRecord], directory: Path) -> l
         dataset = LeRobotDataset.create(
             repo_id=f"{runtime.config.dataset_repo_id}-shard{shard:05d}",
             fps=FPS,
-            features=lerobot_features(env),
+            features=dataset_features(env),
             root=temporary / "dataset",
             robot_type=ROBOT_TYPE,
             use_videos=True,

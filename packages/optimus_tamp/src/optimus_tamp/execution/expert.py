@@ -30,15 +30,13 @@ import gymnasium as gym
 import mink
 import numpy as np
 
+from optimus_envs.planning import planning_env
+from optimus_tamp.errors import ExpertFailure
 from optimus_tamp.execution.schedule import ScheduledStep, schedule
 from optimus_tamp.geometry.kinematics import PandaKinematics
 from optimus_tamp.planner.config import SolverConfig
 from optimus_tamp.planner.results import PlanFailure, SegmentKind, TampPlan
 from optimus_tamp.planner.solver import TampSolver
-
-
-class ExpertFailure(RuntimeError):
-    """The expert has no plan to follow (planning failed or replans ran out)."""
 
 
 @dataclass
@@ -73,15 +71,10 @@ class TampExpert(gym.Wrapper):
         grasp_turn_tolerance_deg: float = 5.0,
     ) -> None:
         super().__init__(env)
-        base = env.unwrapped
-        for hook in ("oracle", "collision_world", "control_reference"):
-            if not hasattr(base, hook):
-                raise TypeError(
-                    f"TampExpert needs an Optimus env; {type(base).__name__} lacks {hook}()."
-                )
+        self.planning = planning_env(env)
         self.solver_config = solver_config
         self.solver: TampSolver | None = None
-        self._solver_model: object | None = None
+        self._solver_model_token: int | None = None
         self.budget_s = budget_s
         self.stall_steps = stall_steps
         self.max_replans = max_replans
@@ -99,15 +92,15 @@ class TampExpert(gym.Wrapper):
     # --- Gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
-        base = self.env.unwrapped
+        base = self.planning
         world = base.oracle()
         robot = world.robot
-        if self.solver is None or self._solver_model is not base.model:
+        if self.solver is None or self._solver_model_token != base.model_token:
             # The solver poses its private copy of the scene itself before every query. A
             # task with object variants switches models between episodes (PickPlace-72),
             # and the copy must be of the episode's model.
             self.solver = TampSolver(base.collision_world(), self.solver_config)
-            self._solver_model = base.model
+            self._solver_model_token = base.model_token
         if self._kinematics is None:
             self._kinematics = PandaKinematics.from_robot_state(robot)
         self._initial_q = robot.q.copy()
@@ -135,7 +128,7 @@ class TampExpert(gym.Wrapper):
         if self.expert.status == "failed":
             raise ExpertFailure(f"The TAMP expert has no plan: {self.expert.failure}")
         started = time.perf_counter()
-        base = self.env.unwrapped
+        base = self.planning
         if self._cursor < len(self._steps):
             target = self._steps[self._cursor]
             self._cursor += 1
@@ -147,7 +140,7 @@ class TampExpert(gym.Wrapper):
             action = self._task_space_action(target.q, base.control_reference())
         else:
             reference = base.control_reference()
-            action = (target.q - reference) / base.controller.max_step
+            action = (target.q - reference) / base.action_scales().max_joint_step
         action = np.clip(np.concatenate([action, [gripper]]), -1.0, 1.0).astype(np.float32)
         self.expert.compute_time_s += time.perf_counter() - started
         self.expert.actions += 1
@@ -155,15 +148,15 @@ class TampExpert(gym.Wrapper):
 
     def _task_space_action(self, q: np.ndarray, reference: np.ndarray) -> np.ndarray:
         assert self._kinematics is not None
-        controller = self.env.unwrapped.controller
+        scales = self.planning.action_scales()
         target = self._kinematics.fk(q)
-        translation = (target[:3, 3] - reference[:3, 3]) / controller.max_translation
+        translation = (target[:3, 3] - reference[:3, 3]) / scales.max_translation
         rotation = mink.SO3.from_matrix(target[:3, :3] @ reference[:3, :3].T).log()
-        return np.concatenate([translation, rotation / controller.max_rotation])
+        return np.concatenate([translation, rotation / scales.max_rotation])
 
     # --- monitoring and replanning -------------------------------------------------------
     def _monitor(self) -> None:
-        base = self.env.unwrapped
+        base = self.planning
         done = self._cursor
         if done == 0:
             return
@@ -203,7 +196,7 @@ class TampExpert(gym.Wrapper):
         grasp = self.plan.segments[last.segment - 1]
         if grasp.kind != SegmentKind.GRASP or grasp.grasp_pose is None:
             return None
-        world = self.env.unwrapped.oracle()
+        world = self.planning.oracle()
         if world.held_object != grasp.held_object:
             return None
         measured = np.linalg.solve(
@@ -228,7 +221,7 @@ class TampExpert(gym.Wrapper):
 
     def _replan(self, initial: bool) -> None:
         self.expert.status = "planning"
-        world = self.env.unwrapped.oracle()
+        world = self.planning.oracle()
         seed = self._plan_seed + 7919 * self.expert.replans
         assert self.solver is not None
         result = self.solver.solve(world, self.budget_s, seed, ik_seed=self._initial_q)

@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimus_envs.control.gripper import closing_steps
+from optimus_envs.planning import closing_steps
+from optimus_tamp.errors import InvalidInputError
 from optimus_tamp.planner.results import SegmentKind, TampPlan
 
 
@@ -27,7 +28,7 @@ def schedule(plan: TampPlan, stall_steps: int) -> list[ScheduledStep]:
     segment ended, so it is skipped.
     """
     if stall_steps < 1:
-        raise ValueError(f"stall_steps must be at least 1, got {stall_steps}.")
+        raise InvalidInputError(f"stall_steps must be at least 1, got {stall_steps}.")
     steps: list[ScheduledStep] = []
     if not plan.segments:  # the goal already holds: nothing to do
         return steps
@@ -37,7 +38,7 @@ def schedule(plan: TampPlan, stall_steps: int) -> list[ScheduledStep]:
     for index, segment in enumerate(plan.segments):
         if segment.trajectory is None:
             if last_q is None:
-                raise ValueError("A plan cannot start with a grasp or release.")
+                raise InvalidInputError("A plan cannot start with a grasp or release.")
             count = stall_steps
             if segment.kind == SegmentKind.GRASP and segment.grasp_width is not None:
                 count = max(count, closing_steps(segment.grasp_width, control_dt))

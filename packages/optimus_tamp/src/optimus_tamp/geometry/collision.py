@@ -13,8 +13,7 @@ from itertools import pairwise
 
 import numpy as np
 
-from optimus_envs.collision_world import CollisionWorld
-from optimus_envs.robot.panda import FINGER_BODIES, HAND_BODY
+from optimus_envs.planning import FINGER_BODIES, HAND_BODY, CollisionWorld
 
 GRASP_CONTACT_BODIES = (*FINGER_BODIES, HAND_BODY)
 # Joint-space step of dense checks: 2 mrad moves a point 0.85 m from the base (the arm's

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimus_envs.world_state import BoxGeometry, MeshGeometry, ObjectGeometry
+from optimus_envs.planning import BoxGeometry, MeshGeometry, ObjectGeometry
+from optimus_tamp.errors import InvalidInputError
 from optimus_tamp.geometry.transforms import rotation_angle
 
 MAX_OPENING = 0.08  # m between the Panda's fingers
@@ -75,7 +76,9 @@ def object_grasps(geometry: ObjectGeometry) -> list[Grasp]:
     if isinstance(geometry, BoxGeometry):
         return box_grasps(geometry.half_extents)
     if len(geometry.grasps) == 0:
-        raise ValueError(f"{geometry.library_name} has no validated grasps; rebuild its grasp set.")
+        raise InvalidInputError(
+            f"{geometry.library_name} has no validated grasps; rebuild its grasp set."
+        )
     return mesh_grasps(geometry)
 
 

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from optimus_envs.world_state import RobotState
+from optimus_envs.planning import RobotState
+from optimus_tamp.errors import InvalidInputError
 
 TCP_FRAME = "panda_hand_tcp"
 
@@ -52,7 +53,7 @@ class PandaKinematics:
         self.data = self.model.createData()
         self.frame_id = self.model.getFrameId(tcp_frame)
         if self.frame_id >= self.model.nframes:
-            raise ValueError(f"{urdf_path} has no frame {tcp_frame!r}.")
+            raise InvalidInputError(f"{urdf_path} has no frame {tcp_frame!r}.")
         self.base = np.asarray(base_transform, float)
         self.base_inverse = np.linalg.inv(self.base)
         self.lower = np.asarray(lower, float)

@@ -20,7 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from optimus_envs.world_state import BoxGeometry, MeshGeometry, ObjectGeometry
+from optimus_envs.planning import BoxGeometry, MeshGeometry, ObjectGeometry
+from optimus_tamp.errors import InvalidInputError
 from optimus_tamp.geometry.transforms import rotation_z
 
 # Stable poses less likely than this (a mug balanced on its rim's edge) are not offered.
@@ -106,7 +107,7 @@ def placement_poses(
     support_rotation = support.pose[:3, :3]
     if support.is_block:
         if not isinstance(geometry, BoxGeometry):
-            raise ValueError("Only blocks are placed on blocks.")
+            raise InvalidInputError("Only blocks are placed on blocks.")
         z = top_face_z(support) + geometry.vertical_extent(object_rotation)[0] + clearance
         object_yaw = box_yaw(object_rotation)
         aligned = _wrap_quarter(box_yaw(support_rotation) - object_yaw)

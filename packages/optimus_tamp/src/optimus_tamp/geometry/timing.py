@@ -8,14 +8,21 @@ the spline can still leave the polyline, so the sampled trajectory is checked ag
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from itertools import pairwise
 
 import numpy as np
-import toppra as ta
-import toppra.algorithm as algo
-import toppra.constraint as constraint
 
+# toppra 0.6's docstrings hold backslashes that Python 3.12 warns about when it first
+# compiles them: eight SyntaxWarnings on a user's first run, about code not ours.
+with warnings.catch_warnings():
+    warnings.filterwarnings("ignore", category=SyntaxWarning)
+    import toppra as ta
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+from optimus_tamp.errors import TimingError
 from optimus_tamp.geometry.collision import DENSE_RESOLUTION, CollisionChecker
 
 # Franka's documented joint acceleration limits (rad/s^2).
@@ -107,7 +114,7 @@ def retime(
     )
     trajectory = instance.compute_trajectory()
     if trajectory is None:
-        raise RuntimeError("toppra could not parameterise the path.")
+        raise TimingError("toppra could not parameterise the path.")
     times = np.arange(0.0, trajectory.duration, dt)
     samples = np.vstack([trajectory(times), points[-1]])
     return JointTrajectory(samples, dt)

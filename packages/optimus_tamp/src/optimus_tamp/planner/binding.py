@@ -24,7 +24,8 @@ from itertools import pairwise
 
 import numpy as np
 
-from optimus_envs.world_state import MeshGeometry
+from optimus_envs.planning import MeshGeometry
+from optimus_tamp.errors import InvalidInputError
 from optimus_tamp.geometry.collision import GRASP_CONTACT_BODIES, CollisionChecker
 from optimus_tamp.geometry.grasps import Grasp, object_grasps, rank_grasps
 from optimus_tamp.geometry.motion import plan_motion
@@ -107,7 +108,7 @@ def split_skeleton(plan: tuple[GroundAction, ...]) -> list[ManipulationStep]:
             steps.append(ManipulationStep(action, move))
             move = None
         else:
-            raise ValueError(f"The binder does not know action {action.name!r}.")
+            raise InvalidInputError(f"The binder does not know action {action.name!r}.")
     return steps
 
 

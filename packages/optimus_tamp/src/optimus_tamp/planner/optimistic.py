@@ -33,7 +33,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from optimus_envs.world_state import BoxGeometry, WorldState
+from optimus_envs.planning import BoxGeometry, WorldState
+from optimus_tamp.errors import InvalidInputError
 from optimus_tamp.symbolic.formulas import Atom
 from optimus_tamp.symbolic.grounding import COST_SCALE, Problem
 
@@ -146,9 +147,11 @@ class OptimisticProblemBuilder:
         }
         for fact in world.goal:
             if fact[0] != "On" or len(fact) != 3:
-                raise ValueError(f"Unsupported goal fact {fact}; the domain supports On(o, r).")
+                raise InvalidInputError(
+                    f"Unsupported goal fact {fact}; the domain supports On(o, r)."
+                )
             if fact[1] not in self.movables or fact[2] not in (*self.movables, *self.surfaces):
-                raise ValueError(f"Goal fact {fact} names an unknown object or support.")
+                raise InvalidInputError(f"Goal fact {fact} names an unknown object or support.")
 
     def build(self, failures: FailureMemory) -> OptimisticProblem:
         objects: dict[str, str] = {o: "movable" for o in self.movables}

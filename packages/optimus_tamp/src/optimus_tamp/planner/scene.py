@@ -6,9 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimus_envs.collision_world import CollisionWorld
-from optimus_envs.robot.panda import FINGER_OPEN
-from optimus_envs.world_state import BoxGeometry, WorldState
+from optimus_envs.planning import FINGER_OPEN, BoxGeometry, CollisionWorld, WorldState
+from optimus_tamp.errors import InvalidInputError
 from optimus_tamp.geometry.grasps import Grasp
 from optimus_tamp.geometry.kinematics import PandaKinematics
 from optimus_tamp.geometry.placements import SupportGeometry
@@ -55,7 +54,9 @@ class PlanningScene:
             return self.surfaces[name]
         geometry = self.geometries[name]
         if not isinstance(geometry, BoxGeometry):
-            raise ValueError(f"{name} is a mesh object; only blocks and surfaces are supports.")
+            raise InvalidInputError(
+                f"{name} is a mesh object; only blocks and surfaces are supports."
+            )
         return SupportGeometry(name, state.object_poses[name], geometry.half_extents.copy(), True)
 
     def configure(self, state: SceneState, conf: np.ndarray | None = None) -> CollisionWorld:

@@ -22,8 +22,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from optimus_envs.collision_world import CollisionWorld
-from optimus_envs.world_state import WorldState
+from optimus_envs.planning import CollisionWorld, WorldState
 from optimus_tamp.geometry.collision import CollisionChecker
 from optimus_tamp.geometry.grasps import Grasp
 from optimus_tamp.geometry.timing import retime, smooth_and_retime

@@ -16,6 +16,7 @@ from pddl.logic import base as pddl_base
 from pddl.logic import functions as pddl_functions
 from pddl.logic.predicates import DerivedPredicate, EqualTo, Predicate
 
+from optimus_tamp.errors import InvalidInputError
 from optimus_tamp.symbolic.formulas import AndF, AtomF, EqualsF, ExistsF, Formula, NotF, OrF
 
 DEFAULT_DOMAIN = "domain.pddl"
@@ -93,7 +94,7 @@ def _typed(variables: object) -> tuple[tuple[str, str], ...]:
     for variable in variables:  # type: ignore[attr-defined]
         tags = sorted(variable.type_tags) or ["object"]
         if len(tags) > 1:
-            raise ValueError(f"Variable ?{variable.name} has several types {tags}; use one.")
+            raise InvalidInputError(f"Variable ?{variable.name} has several types {tags}; use one.")
         typed.append((f"?{variable.name}", str(tags[0])))
     return tuple(typed)
 
@@ -112,7 +113,7 @@ def _formula(node: object) -> Formula:
             return OrF(tuple(_formula(op) for op in node.operands))
         case pddl_base.ExistsCondition():
             return ExistsF(_typed(node.variables), _formula(node.condition))
-    raise ValueError(f"Unsupported PDDL condition {node!r} ({type(node).__name__}).")
+    raise InvalidInputError(f"Unsupported PDDL condition {node!r} ({type(node).__name__}).")
 
 
 def _effects(node: object) -> tuple[list[AtomF], list[AtomF], CostTerm]:
@@ -129,7 +130,9 @@ def _effects(node: object) -> tuple[list[AtomF], list[AtomF], CostTerm]:
             case pddl_functions.Increase():
                 target, amount = effect.operands
                 if str(getattr(target, "name", "")) != "total-cost":
-                    raise ValueError(f"Only (increase (total-cost) ...) is supported: {effect}")
+                    raise InvalidInputError(
+                        f"Only (increase (total-cost) ...) is supported: {effect}"
+                    )
                 if isinstance(amount, pddl_functions.NumericFunction):
                     cost = CostTerm(
                         function=str(amount.name),
@@ -138,7 +141,9 @@ def _effects(node: object) -> tuple[list[AtomF], list[AtomF], CostTerm]:
                 else:
                     cost = CostTerm(constant=float(str(amount)))
             case _:
-                raise ValueError(f"Unsupported effect {effect!r}; use atoms, negations, costs.")
+                raise InvalidInputError(
+                    f"Unsupported effect {effect!r}; use atoms, negations, costs."
+                )
     return add, delete, cost
 
 

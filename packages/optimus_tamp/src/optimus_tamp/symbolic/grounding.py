@@ -15,6 +15,7 @@ from collections import defaultdict
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
+from optimus_tamp.errors import InvalidInputError
 from optimus_tamp.symbolic.domain import ActionSchema, Domain
 from optimus_tamp.symbolic.formulas import (
     AndF,
@@ -187,7 +188,9 @@ class Grounder:
         self._static_by_predicate: dict[str, list[tuple[str, ...]]] = defaultdict(list)
         for atom in sorted(problem.static_facts):
             if atom[0] not in self.static:
-                raise ValueError(f"{atom} is given as static, but {atom[0]} is changed by actions.")
+                raise InvalidInputError(
+                    f"{atom} is given as static, but {atom[0]} is changed by actions."
+                )
             self._static_by_predicate[atom[0]].append(atom[1:])
         self._static_set = set(problem.static_facts)
         self._index_cache: dict[tuple[str, tuple[int, ...]], dict[tuple[str, ...], list]] = {}
@@ -394,7 +397,7 @@ def _stratify(domain: Domain) -> list[list[str]]:
         if not changed:
             break
     else:
-        raise ValueError("Derived predicates are not stratifiable (negation in a cycle).")
+        raise InvalidInputError("Derived predicates are not stratifiable (negation in a cycle).")
     depth = max(level.values(), default=-1) + 1
     return [sorted(p for p, v in level.items() if v == i) for i in range(depth)]
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import heapq
 from dataclasses import dataclass
 
+from optimus_tamp.errors import InvalidInputError
 from optimus_tamp.symbolic.grounding import GroundTask
 
 INFINITY = float("inf")
@@ -28,7 +29,7 @@ class RelaxedHeuristic:
 
     def __init__(self, task: GroundTask, kind: str = "ff") -> None:
         if kind not in ("add", "ff"):
-            raise ValueError(f"Unknown heuristic {kind!r}; use 'add' or 'ff'.")
+            raise InvalidInputError(f"Unknown heuristic {kind!r}; use 'add' or 'ff'.")
         self.kind = kind
         self.task = task
         # Relaxed operators: actions first, then derived rules (cost 0, no index).

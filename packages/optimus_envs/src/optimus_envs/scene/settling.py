@@ -19,8 +19,9 @@ import mujoco
 import numpy as np
 
 from optimus_envs.objects.library import load_object
+from optimus_envs.objects.mjspec import add_mesh_object
 from optimus_envs.robot import panda
-from optimus_envs.scene.builder import add_fixed_box, add_mesh_object
+from optimus_envs.scene.builder import add_fixed_box
 from optimus_envs.scene.layout import TABLE
 
 DROP_HEIGHT = 0.002
