@@ -1,11 +1,14 @@
 """The policy leaderboard: every committed ``policy_success`` result in one table and plot.
 
     uv run python benchmarks/leaderboard.py [--results benchmarks/results]
+        [--runs docs/experiments/runs]
 
 ``policy_success.py`` writes one report per recipe and training length (the paper's
 recipe at 20K-100K steps, a raised GMM floor, a faster schedule, the baselines), each in
-its own ``--out`` directory. This script reads them all, without evaluating anything,
-and writes ``benchmarks/results/leaderboard.{json,md,png}``:
+its own ``--out`` directory. The current report stays in ``benchmarks/results/``; each
+experiment's folder is committed under ``docs/experiments/runs/``, beside the notebook
+entry that says why it ran. This script reads both, without evaluating anything, and
+writes ``benchmarks/results/leaderboard.{json,md,png}``:
 
 - a headline table with the best row of each method and training recipe;
 - the full table, one row per method, recipe, way of acting (training weights or their
@@ -29,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import textwrap
 from dataclasses import asdict, dataclass
@@ -37,7 +41,9 @@ from pathlib import Path
 from optimus_policy.evaluation.report import format_ci95
 from optimus_policy.train import DEFAULT_SEED
 
-RESULTS = Path(__file__).parent / "results"
+ROOT = Path(__file__).parents[1]
+RESULTS = ROOT / "benchmarks" / "results"  # the current reports; the leaderboard goes here
+RUNS = ROOT / "docs" / "experiments" / "runs"  # one folder per experiment's --out
 TARGET = 0.95
 EXPERT = "TAMP expert"
 METHOD_ORDER = ("optimus_transformer_gmm", "optimus_bet", "optimus_bc_mlp", "optimus_bc_rnn")
@@ -228,10 +234,15 @@ def condition_of(report: dict) -> Condition:
     )
 
 
-def datasets_by_condition(results: Path) -> dict[Condition, set[str]]:
+def report_paths(*roots: Path) -> list[Path]:
+    """Every ``policy_success.json`` under ``roots``, in path order."""
+    return sorted(path for root in roots for path in root.rglob("policy_success.json"))
+
+
+def datasets_by_condition(*roots: Path) -> dict[Condition, set[str]]:
     """The dataset directory names each condition's reports trained on."""
     names: dict[Condition, set[str]] = {}
-    for path in results.rglob("policy_success.json"):
+    for path in report_paths(*roots):
         report = json.loads(path.read_text())
         if "dataset" in report:
             names.setdefault(condition_of(report), set()).add(Path(report["dataset"]).name)
@@ -262,19 +273,25 @@ def demo_quality_lines(results: Path, datasets: set[str]) -> list[str]:
     return [*lines, ""] if lines else []
 
 
-def collect(results: Path) -> dict[Condition, list[Entry]]:
-    """Every report under ``results``, by condition, with exact repeats dropped."""
+def collect(*roots: Path, base: Path | None = None) -> dict[Condition, list[Entry]]:
+    """Every report under ``roots``, by condition, with exact repeats dropped.
+
+    Each row's source is its report's markdown relative to ``base`` (by default the
+    roots' common folder).
+    """
     by_condition: dict[Condition, dict[tuple, tuple[tuple[bool, int], Entry]]] = {}
-    reports = sorted(results.rglob("policy_success.json"))
+    reports = report_paths(*roots)
     if not reports:
+        where = ", ".join(str(root) for root in roots)
         raise FileNotFoundError(
-            f"No policy_success.json under {results}; run benchmarks/policy_success.py first."
+            f"No policy_success.json under {where}; run benchmarks/policy_success.py first."
         )
+    base = Path(os.path.commonpath(roots)) if base is None else base
     for path in reports:
         report = json.loads(path.read_text())
         condition = condition_of(report)
         rows = by_condition.setdefault(condition, {})
-        source = str(path.with_suffix(".md").relative_to(results))
+        source = str(path.with_suffix(".md").relative_to(base))
         for entry in entries_of(report, source):
             # The expert, and a run's cached evaluation, can appear in several reports.
             key = repeat_key(entry)
@@ -416,15 +433,24 @@ def plot(condition: Condition, entries: list[Entry], path: Path) -> None:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--results", type=Path, default=RESULTS)
+    parser.add_argument(
+        "--results",
+        type=Path,
+        default=RESULTS,
+        help="the current reports and demo_quality.json; the leaderboard is written here",
+    )
+    parser.add_argument("--runs", type=Path, default=RUNS, help="the experiments' run folders")
     args = parser.parse_args()
-    conditions = collect(args.results)
-    datasets = datasets_by_condition(args.results)
+    roots = (args.results.resolve(), args.runs.resolve())
+    # Sources read relative to the repository, where the two default roots meet.
+    conditions = collect(*roots)
+    datasets = datasets_by_condition(*roots)
     lines = ["# Policy leaderboard", ""]
     lines += [
         "Generated by `benchmarks/leaderboard.py` from every `policy_success.json` under "
-        "`benchmarks/results/`. Recipe: how the run differs from the paper's (AdamW at 1e-4 "
-        "decayed linearly to 1e-5 over 100K steps, batch 16, GMM scale floor 1e-4; training "
+        "`benchmarks/results/` and `docs/experiments/runs/`. Recipe: how the run differs "
+        "from the paper's (AdamW at 1e-4 decayed linearly to 1e-5 over 100K steps, batch 16, "
+        "GMM scale floor 1e-4; training "
         f"seed {DEFAULT_SEED}). Acting with: the training weights or their EMA, and rollout "
         "options.",
         "",

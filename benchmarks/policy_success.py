@@ -52,8 +52,10 @@
    Each result is saved in its run directory and reused while the checkpoint, problems
    and episode limit stay the same, so a killed leaderboard resumes too.
 
-Writes ``benchmarks/results/policy_success.{json,md,png}``. Target: the ``lowdim``
-Transformer-GMM at >= 95%.
+Writes ``policy_success.{json,md,png}`` to ``--out`` (default ``benchmarks/results/``, the
+current report). An experiment writes its own folder, ``--out docs/experiments/runs/NAME``,
+committed beside the notebook entry that says why it ran; ``leaderboard.py`` reads both.
+Target: the ``lowdim`` Transformer-GMM at >= 95%.
 """
 
 from __future__ import annotations

@@ -7,7 +7,10 @@ from pathlib import Path
 
 import pytest
 
-BENCHMARKS = Path(__file__).parents[1] / "benchmarks"
+ROOT = Path(__file__).parents[1]
+BENCHMARKS = ROOT / "benchmarks"
+# The current reports, and the experiments' run folders the leaderboard reads beside them.
+ROOTS = (BENCHMARKS / "results", ROOT / "docs" / "experiments" / "runs")
 _spec = importlib.util.spec_from_file_location("leaderboard", BENCHMARKS / "leaderboard.py")
 leaderboard = importlib.util.module_from_spec(_spec)
 sys.modules["leaderboard"] = leaderboard  # dataclasses look their module up there
@@ -50,11 +53,14 @@ def summary(name: str, per_seed: list[float]) -> dict:
 def test_every_committed_report_is_read_with_its_own_success_rates():
     """Each report's every row is on the leaderboard: from that report, or, where another
     report carries the same run's same evaluation, from one of the two."""
-    conditions = leaderboard.collect(BENCHMARKS / "results")
+    conditions = leaderboard.collect(*ROOTS)
     entries = [e for rows in conditions.values() for e in rows]
+    assert {e.source.split("/")[0] for e in entries} == {"benchmarks", "docs"}
     kept = {leaderboard.repeat_key(e) for e in entries}
-    for path in (BENCHMARKS / "results").rglob("policy_success.json"):
-        source = str(path.with_suffix(".md").relative_to(BENCHMARKS / "results"))
+    paths = leaderboard.report_paths(*ROOTS)
+    assert len(paths) > 1 and paths[0] == BENCHMARKS / "results" / "policy_success.json"
+    for path in paths:
+        source = str(path.with_suffix(".md").relative_to(ROOT))
         report = json.loads(path.read_text())
         read = leaderboard.entries_of(report, source)
         assert len(read) == len(report["summaries"]), path

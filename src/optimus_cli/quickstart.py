@@ -12,7 +12,7 @@
    scale floor at 0.01 (the paper's is 1e-4) and acting with an EMA of the weights
    (0.9999). On 1000 Stack demos it averaged 91.2% (EMA 92.7%) over five 24K-step runs,
    against 83.6% (78.9%) for batch 16 in float32 with the same floor and EMA in as much
-   time (``benchmarks/results/stack_policy_experiments.md``). Each setting has its flag, and
+   time (``docs/experiments/stack-policy-experiments.md``). Each setting has its flag, and
    ``--paper-recipe`` trains the paper's recipe instead;
 4. ``optimus-eval`` of the policy and of the TAMP expert on the dataset's validation
    problems (``eval/``; the first ``--eval-episodes`` of them when given), ending in one
@@ -83,7 +83,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 class TrainingRecipe:
     """How the main job trains, beyond the dataset and the step count.
 
-    The default is the CPU recipe of ``benchmarks/results/stack_policy_experiments.md``:
+    The default is the CPU recipe of ``docs/experiments/stack-policy-experiments.md``:
     batch 64 under bf16 autocast (as fast per step here as the paper's batch 16 in float32),
     the paper's 1e-4 learning rate scaled by sqrt(4) for the 4x batch and decayed to a
     tenth over the run, the GMM scale floor at 0.01 and a weight EMA. ``None`` leaves a

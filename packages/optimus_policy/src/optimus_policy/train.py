@@ -46,7 +46,7 @@ def fast_autocast_dtype(device: str) -> str:
 
     bfloat16 on CUDA, and on a CPU with native bf16 products (AVX-512-BF16 or AMX-BF16):
     there it cut a ``lowdim`` update at batch 64 from 0.233 to 0.089 s
-    (``benchmarks/results/train_throughput_lowdim_bf16``). float32 on other CPUs, where
+    (``docs/experiments/runs/train_throughput_lowdim_bf16``). float32 on other CPUs, where
     oneDNN would emulate bf16 with conversions and gain little or lose.
     """
     import torch
