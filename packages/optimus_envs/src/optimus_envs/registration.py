@@ -65,6 +65,7 @@ REGISTRATIONS: tuple[EnvRegistration, ...] = (
 )
 
 ENV_IDS: tuple[str, ...] = tuple(r.env_id for r in REGISTRATIONS)
+"""Every registered id, in registration order (``docs/envs.md`` documents each)."""
 
 
 class UnknownEnvIdError(gym.error.NameNotFound, ValueError):

@@ -68,6 +68,8 @@ class TampPlan:
 
 
 class FailureReason(StrEnum):
+    """Why the solver returned no plan; ``optimus-datagen`` and the benchmarks count these."""
+
     INVALID_PROBLEM = "invalid_problem"  # the goal or scene cannot be expressed
     NO_SKELETON = "no_skeleton"  # no symbolic plan exists (with the streams still enabled)
     BINDING_FAILED = "binding_failed"  # skeletons found, but no geometry worked in time
@@ -76,6 +78,12 @@ class FailureReason(StrEnum):
 
 @dataclass(frozen=True)
 class PlanFailure:
+    """No plan within the budget: the reason, a message for people, and what was tried.
+
+    ``binding_failures`` counts the failures of each stream instance (its key joined with
+    ``/``), which says which geometry held the solver back.
+    """
+
     reason: FailureReason
     message: str
     stats: PlanStats
@@ -83,3 +91,4 @@ class PlanFailure:
 
 
 PlanResult = TampPlan | PlanFailure
+"""What a solve returns: a plan to execute, or the failure and its reason."""
