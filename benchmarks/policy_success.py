@@ -30,9 +30,9 @@
    draws the initial weights, the data order and the dropout masks; the default is
    1000), so a success rate can be checked across training runs and not only across
    evaluation seeds; it goes into the run names too. ``--dtype bfloat16`` trains under
-   bf16 autocast on the CPU too (``dtype``; 2.5x the samples per second of float32 at
-   batch 64 on an AVX-512-BF16 host, ``train_throughput.py``; the GMM head stays in
-   float32), and goes into the names. ``--at-step N`` scores the
+   bf16 autocast on the CPU too (``dtype``; faster on a CPU with native bf16, as
+   ``train_throughput.py`` measures; the GMM head stays in float32), and goes into the
+   names. ``--at-step N`` scores the
    Transformer-GMM's run as it was at step ``N`` (the checkpoint it saved there, every
    5000 steps) instead of its last, without training: one run gives a learning curve.
 3. ``optimus-eval`` on 50 held-out validation problems x 3 seeds, and the TAMP expert
@@ -206,7 +206,7 @@ def train(
     if device:
         command += ["--device", device]
     if preset == "lowdim" and device in (None, "cpu"):
-        command += ["--num-workers", "1"]  # leaves the other core to the trainer (README)
+        command += ["--num-workers", "1"]  # leaves the other core to the trainer
     command += ["--batch-size", str(recipe.batch_size)]
     if recipe.decay_steps is not None:
         command += ["--decay-steps", str(recipe.decay_steps)]

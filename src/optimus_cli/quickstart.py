@@ -10,17 +10,16 @@
    CPU recipe (:class:`TrainingRecipe`): batch 64 under bf16 autocast where the device
    runs bf16 natively, a 2e-4 learning rate decayed to a tenth over the run, the GMM
    scale floor at 0.01 (the paper's is 1e-4) and acting with an EMA of the weights
-   (0.9999). On 1000 Stack demos it averaged 91.2% (EMA 92.7%) over five 24K-step runs,
-   against 83.6% (78.9%) for batch 16 in float32 with the same floor and EMA in as much
-   time (``docs/experiments/stack-policy-experiments.md``). Each setting has its flag, and
+   (0.9999): on 1000 Stack demos it trained more reliable policies than batch 16 in
+   float32 in as much time (docs/performance.md, and its history in
+   ``docs/experiments/stack-policy-experiments.md``). Each setting has its flag, and
    ``--paper-recipe`` trains the paper's recipe instead;
 4. ``optimus-eval`` of the policy and of the TAMP expert on the dataset's validation
    problems (``eval/``; the first ``--eval-episodes`` of them when given), ending in one
    table, and the wall time of each phase (also in ``timings.json``).
 
-The defaults fit in the 30-minute budget on two CPU cores (15.1 minutes on the README's
-host, where the policy solved 50% of the held-out problems against 13.3% for the
-earlier batch-16 float32 default on the same data); the same command scales up with
+The defaults are sized to fit in a 30-minute budget on two CPU cores (the dated runs are
+in ``docs/experiments/2026-12-stack-policy-recipes.md``); the same command scales up with
 ``--num-demos 1000 --steps 100000 --preset 30M --device cuda``.
 """
 

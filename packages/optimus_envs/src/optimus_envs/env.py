@@ -207,9 +207,10 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         return spec.compile()
 
     def _load_variant(self, variant: int) -> None:
-        """Switch to the model of ``variant``, compiled on first use (0.08 s) and kept.
+        """Switch to the model of ``variant``, compiled on first use and kept.
 
-        At most ``MAX_CACHED_MODELS`` stay compiled (3.8 MB each), the oldest dropped first.
+        At most ``MAX_CACHED_MODELS`` stay compiled, the oldest dropped first, so that
+        PickPlace-19 and -72 reuse recent objects' models without holding one per object.
         """
         if variant == self._variant:
             return

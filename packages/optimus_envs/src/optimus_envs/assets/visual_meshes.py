@@ -1,7 +1,7 @@
 """Convert the Panda's COLLADA visual meshes into decimated, per-colour OBJ parts.
 
-MuJoCo cannot read DAE files, and the full-detail Panda (134k triangles) renders at about
-13 fps at 84x84 on a software rasteriser. Each DAE is split by material colour (MuJoCo
+MuJoCo cannot read DAE files, and the full-detail Panda (134k triangles) renders far too
+slowly for data generation on a software rasteriser. Each DAE is split by material colour (MuJoCo
 ignores OBJ materials, so each colour becomes its own geom with an ``rgba``), merged and
 decimated to about 10% of its triangles. The result is cached once per user, keyed by a
 hash of the source files and of the conversion settings, and written atomically so that

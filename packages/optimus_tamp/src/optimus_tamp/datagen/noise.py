@@ -14,9 +14,8 @@ The noise is zero-mean Gaussian on the arm dimensions, in normalised action unit
 0.05 on the same scales). In ``ee_delta_pose`` the rotation can have its own, smaller
 ``rotation_std``: 50 mrad of rotation noise per step throws the TCP centimetres off the
 plan (the IK's joint jumps outrun the servos), while 5 mm of translation noise costs the
-expert far less (on Stack, 90% of episodes still succeed at 0.1 with 0.02 on rotations,
-99% at 0.05 on every dimension). The gripper command is never perturbed: it is binary, and a
-flipped bit would drop the object rather than nudge it.
+expert far less. The gripper command is never perturbed: it is binary, and a flipped bit
+would drop the object rather than nudge it.
 
 Why translation noise matters beyond coverage: an observation history lets a policy
 predict the next action by copying the last displacement (the "copycat" shortcut of

@@ -116,8 +116,8 @@ class _Budget:
 
     Candidate generators and motion planning check the deadline themselves: an
     unreachable placement makes a generator run IK after IK without yielding. Checked
-    only between candidates, a solve with an out-of-reach goal returned 0.11-0.17 s
-    past budgets of 0.1-1 s on the 2-core host; checked inside, within 0.02 s.
+    only between candidates, a solve with an out-of-reach goal overran its budget by the
+    candidate in progress; checked inside, it returns about on time.
     """
 
     def __init__(self, deadline: float, max_backtracks: int) -> None:

@@ -27,9 +27,9 @@ class SolverConfig:
     skeleton can beat it.
 
     The budget grows with the scene: ``budget_s`` covers up to two movable objects and each
-    further one adds ``budget_per_object_s`` (5 s for Stack, 10 s for four objects). With
-    a flat 5 s, 10 of 50 PickPlaceFour episodes ran out of time replanning mid-task; with
-    10 s, 7 did (84% against 76% success, benchmarks/tamp_success.py).
+    further one adds ``budget_per_object_s`` (5 s for Stack, 10 s for four objects), since
+    a flat budget runs out of time replanning mid-task on the larger scenes
+    (``benchmarks/tamp_success.py`` measures both; docs/performance.md).
     ``budget_per_object_s=0`` gives a flat budget.
     """
 
