@@ -63,7 +63,7 @@ class PickPlaceEnv(OptimusEnv):
 
     ## Description
     The paper's PickPlace task with objects of the Optimus household library (72
-    procedural objects in 14 categories standing in for the paper's ShapeNet selection;
+    procedural objects in 18 categories standing in for the paper's ShapeNet selection;
     real ShapeNet + ACRONYM objects are used instead when ``OPTIMUS_SHAPENET_DIR`` and
     ``OPTIMUS_ACRONYM_DIR`` are set). Two 25 x 25 cm platforms, 3 cm tall, stand on the
     table 0.5 m in front of the robot, their centres 0.5 m apart: the grey

@@ -3,7 +3,7 @@
 A scene places objects a few millimetres above their support and lets them settle. An
 object whose collision model (its convex decomposition) is wrong shows it there: it
 explodes, sinks, slides away, topples or keeps jittering. :func:`settle_on_table` drops
-one object 2 mm above the table, turned 0.3 rad about z, simulates it with the Panda
+one object 2 mm above the table, turned 0.6 rad about z, simulates it with the Panda
 scene's physics for a second and measures each of those, and
 :meth:`SettleResult.problems` names the ones past their limit.
 
