@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import re
+from pathlib import Path
 
 import griffe
 
@@ -23,7 +24,10 @@ ROLE = re.compile(r":(?:py:)?(?:class|mod|func|meth|attr|data|obj|exc|const):(?=
 
 
 def on_pre_build(config) -> None:
+    # The handler's paths are relative to mkdocs.yml, as mkdocstrings reads them.
+    root = Path(config.config_file_path).parent
     paths = config["plugins"]["mkdocstrings"].config["handlers"]["python"]["paths"]
+    paths = [str(root / path) for path in paths]
     for package in PACKAGES:
         module = griffe.load(package, search_paths=paths, resolve_aliases=False)
         for name in map(str, module.exports or ()):
