@@ -164,7 +164,9 @@ def test_motion_to_a_colliding_goal_fails_with_a_reason(scene, stack_env):
 def test_retimed_trajectories_respect_limits_and_stay_collision_free(scene, stack_env):
     start, goal = _blocked_motion(scene, stack_env)
     checker = CollisionChecker(_blocked_world(stack_env))
-    path = plan_motion(checker, start, goal, scene.lower, scene.upper, seed=3).path
+    # The check budget, not the wall-clock cap, must end the search on a loaded machine.
+    config = MotionConfig(time_cap_s=30.0)
+    path = plan_motion(checker, start, goal, scene.lower, scene.upper, 3, config).path
     rng = np.random.default_rng(0)
     trajectory = smooth_and_retime(path, checker, scene.velocity_limits, 0.05, rng)
     assert trajectory is not None

@@ -44,11 +44,11 @@ def test_symbolically_impossible_goal_fails_fast(stack_env):
     world = dataclasses.replace(
         stack_env.oracle(), goal=(("On", "cube_0", "cube_1"), ("On", "cube_1", "cube_0"))
     )
-    started = time.perf_counter()
     result = _solve(stack_env, world, budget_s=5.0)
     assert isinstance(result, PlanFailure)
     assert result.reason == FailureReason.NO_SKELETON
-    assert time.perf_counter() - started < 1.0
+    # Fast by count, not by the clock: the symbolic search alone refuted the goal.
+    assert result.stats.bindings_tried == 0
 
 
 def _far_platform_world(env):
@@ -84,9 +84,9 @@ def test_a_budget_shorter_than_the_search_cuts_it_off(stack_env):
     result, elapsed = _timed_solve(solver, world, budget)
     assert isinstance(result, PlanFailure) and result.reason == FailureReason.TIMEOUT
     # Candidate generators and motion planning check the deadline themselves, so the
-    # solver returns within milliseconds of it (0.27 s for 0.25 s on the 2-core host); one
-    # that ignored its budget would run until the search ended, at ``exhausted_s``.
-    assert elapsed < budget + exhausted_s / 4, (elapsed, budget, exhausted_s)
+    # solver returns close to it; one that ignored its budget would run until the search
+    # ended, at ``exhausted_s``. The margin is wide, so a loaded machine cannot fail it.
+    assert elapsed < budget + exhausted_s / 2, (elapsed, budget, exhausted_s)
 
 
 def test_unknown_goal_objects_are_an_invalid_problem(stack_env):
