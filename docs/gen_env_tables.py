@@ -25,11 +25,11 @@ import optimus_envs  # noqa: F401  (registers the ids)
 from optimus_envs.control.ee_delta_pose import EEDeltaPoseController
 from optimus_envs.control.joint_delta_position import JointDeltaPositionController
 from optimus_envs.env import CONTROL_HZ, NUM_SUBSTEPS, PHYSICS_DT, POSE_DIM, RELATIVE_DIM
-from optimus_envs.objects.catalog import OBJECT_SETS, TASK_OBJECTS
+from optimus_envs.objects.catalog import OBJECT_SETS, SHELF_OBJECT_SETS, TASK_OBJECTS
 from optimus_envs.registration import EPISODE_LIMIT_FACTOR, REGISTRATIONS, EnvRegistration
 from optimus_envs.robot import panda
 from optimus_envs.scene.layout import CAMERAS
-from optimus_envs.tasks import pick_place
+from optimus_envs.tasks import pick_place, shelf
 from optimus_envs.tasks.stack import StackAdaptTask, StackTask
 
 PAGE = Path(__file__).parent / "envs.md"
@@ -77,6 +77,20 @@ def task_facts(registration: EnvRegistration) -> SimpleNamespace:
         task.goal = lambda task=task: task_cls.goal(task)
         objects = list(roles)
         library = ", ".join(f"`{role}` = `{TASK_OBJECTS[role]}`" for role in roles)
+    elif cls in ("ShelfPickEnv", "ShelfReceptacleEnv"):
+        task = (
+            shelf.ShelfPickTask(kwargs["object_set"])
+            if cls == "ShelfPickEnv"
+            else shelf.ShelfReceptacleTask()
+        )
+        objects = [shelf.OBJECT_SLOT]
+        names = SHELF_OBJECT_SETS[task.object_set_name]
+        library = (
+            f"`{names[0]}`"
+            if len(names) == 1
+            else f"one of shelf set `{task.object_set_name}` ({len(names)} objects), "
+            "drawn per episode"
+        )
     else:
         raise ValueError(f"{registration.env_id}: no documentation rule for {cls}")
     return SimpleNamespace(
@@ -85,6 +99,7 @@ def task_facts(registration: EnvRegistration) -> SimpleNamespace:
         library=library,
         goal=task.goal(),
         cameras=task.default_cameras,
+        parameters=getattr(task, "scene_parameter_names", ()),
     )
 
 
@@ -132,18 +147,23 @@ def id_tables() -> list[str]:
         f"Per object: position (3, m, world frame) then quaternion w, x, y, z (4), so "
         f"{POSE_DIM} values each, float64. With `tcp_relative_state=True` each object's "
         f"position minus the TCP's ({RELATIVE_DIM}, m, world frame) follows, in the same "
-        "order. Indices are inclusive.",
+        "order. A task with scene parameters (a receptacle's sizes, drawn per episode) "
+        "ends with them, after either layout. Indices are inclusive.",
         "",
-        "| id | size | pose of each object | size with `tcp_relative_state` | object minus TCP |",
-        "|---|---:|---|---:|---|",
+        "| id | size | pose of each object | size with `tcp_relative_state` | object minus TCP "
+        "| scene parameters (last indices) |",
+        "|---|---:|---|---:|---|---|",
     ]
     for r in REGISTRATIONS:
         objects = facts[r.env_id].objects
-        n = len(objects)
+        parameters = facts[r.env_id].parameters
+        n, k = len(objects), len(parameters)
         plain = POSE_DIM * n
+        extra = ", ".join(f"`{name}`" for name in parameters) or "-"
         lines.append(
-            f"| `{r.env_id}` | {plain} | {slices(objects, 0, POSE_DIM)} "
-            f"| {plain + RELATIVE_DIM * n} | {slices(objects, plain, RELATIVE_DIM)} |"
+            f"| `{r.env_id}` | {plain + k} | {slices(objects, 0, POSE_DIM)} "
+            f"| {plain + RELATIVE_DIM * n + k} | {slices(objects, plain, RELATIVE_DIM)} "
+            f"| {extra} |"
         )
     return lines
 

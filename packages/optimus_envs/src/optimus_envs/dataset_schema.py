@@ -85,12 +85,16 @@ def image_key(camera: str) -> str:
     return f"{IMAGE_KEY_PREFIX}{camera}"
 
 
-def environment_state_names(object_names: list[str], tcp_relative: bool) -> list[str]:
-    """The names of ``observation.environment_state``'s entries, in order."""
+def environment_state_names(
+    object_names: list[str], tcp_relative: bool, scene_parameter_names: tuple[str, ...] = ()
+) -> list[str]:
+    """The names of ``observation.environment_state``'s entries, in order: each object's
+    pose, then (with ``tcp_relative``) each object's offset from the TCP, then the
+    episode's scene parameters (a receptacle's sizes), if the task has any."""
     names = [f"{o}_{c}" for o in object_names for c in POSE_COMPONENTS]
     if tcp_relative:
         names += [f"{o}_{c}_from_tcp" for o in object_names for c in TCP_RELATIVE_COMPONENTS]
-    return names
+    return names + list(scene_parameter_names)
 
 
 def action_names(control_mode: str) -> list[str]:
@@ -112,7 +116,9 @@ def dataset_features(env: gym.Env) -> dict[str, dict[str, Any]]:
         for camera in cameras
     }
     state_names = environment_state_names(
-        [o.name for o in base.task.objects], base.tcp_relative_state
+        [o.name for o in base.task.objects],
+        base.tcp_relative_state,
+        base.task.scene_parameter_names,
     )
     actions = action_names(base.control_mode)
     features |= {

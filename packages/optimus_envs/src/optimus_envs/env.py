@@ -76,12 +76,17 @@ def _image_shape(image_size: int | tuple[int, int]) -> tuple[int, int]:
     return shape  # type: ignore[return-value]
 
 
-def _oracle_geometry(spec: ObjectSpec) -> ObjectGeometry:
+def _widths(grasps) -> np.ndarray:
+    return grasps.widths if grasps.widths is not None else np.zeros(len(grasps))
+
+
+def _oracle_geometry(spec: ObjectSpec, with_shelf_grasps: bool) -> ObjectGeometry:
     if isinstance(spec, BoxObjectSpec):
         return BoxGeometry(spec.half_extents)
     assert isinstance(spec, MeshObjectSpec)
     library_object = spec.library_object
     validated = library_object.validated_grasps
+    shelf = library_object.shelf_grasps.successful() if with_shelf_grasps else None
     return MeshGeometry(
         library_name=library_object.name,
         category=library_object.asset.category,
@@ -89,7 +94,9 @@ def _oracle_geometry(spec: ObjectSpec) -> ObjectGeometry:
         faces=library_object.asset.mesh.faces,
         convex_parts=library_object.decomposition.parts,
         grasps=validated.transforms,
-        grasp_widths=validated.widths if validated.widths is not None else np.zeros(len(validated)),
+        grasp_widths=_widths(validated),
+        shelf_grasps=np.zeros((0, 4, 4)) if shelf is None else shelf.transforms,
+        shelf_grasp_widths=np.zeros(0) if shelf is None else _widths(shelf),
     )
 
 
@@ -114,6 +121,7 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         render_size: tuple[int, int] = (480, 640),
         render_camera: str = "overview",
         tcp_relative_state: bool = False,
+        receptacle_split: str = "train",
     ) -> None:
         if obs_type not in OBS_TYPES:
             raise InvalidInputError(f"Unknown obs_type {obs_type!r}; choose one of {OBS_TYPES}.")
@@ -137,6 +145,7 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
                 raise InvalidInputError(f"Unknown camera {name!r}; available: {tuple(CAMERAS)}.")
         if len(set(cameras)) != len(cameras):
             raise InvalidInputError(f"camera_names has duplicates: {cameras}.")
+        self._check_split(task, receptacle_split)
 
         self.task = task
         self.obs_type = obs_type
@@ -147,8 +156,9 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         self.render_size = _image_shape(render_size)
         self.render_camera = render_camera
         self.tcp_relative_state = tcp_relative_state
+        self.receptacle_split = receptacle_split
 
-        self._models: dict[int, mujoco.MjModel] = {}
+        self._models: dict[tuple[int, tuple[float, ...]], mujoco.MjModel] = {}
         # Object geometry is immutable: built once per object, not on every oracle() call
         # (the TAMP expert calls it every step, and a mesh geometry copies mesh and grasps).
         self._geometries: dict[ObjectSpec, ObjectGeometry] = {}
@@ -157,8 +167,9 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         self._camera_renderer: CameraRenderer | None = None
         self._video_renderer: CameraRenderer | None = None
         self._variant = -1
+        self._parameters = np.full(len(task.scene_parameter_names), np.nan)
         self._model_token = 0
-        self._load_variant(0)
+        self._load_variant(0, task.sample_scene_parameters(np.random.default_rng(0), "train"))
         self._goal = task.goal()
         self._arm_lower = self.model.jnt_range[self._arm_joint_ids, 0].copy()
         self._arm_upper = self.model.jnt_range[self._arm_joint_ids, 1].copy()
@@ -197,12 +208,19 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
     def _has_state(self) -> bool:
         return self.obs_type in ("state", "pixels_agent_pos_state")
 
-    def _build_model(self, variant: int) -> mujoco.MjModel:
+    @staticmethod
+    def _check_split(task: Task, split: str) -> None:
+        if split not in task.scene_parameter_splits:
+            raise InvalidInputError(
+                f"Unknown receptacle_split {split!r}; choose one of {task.scene_parameter_splits}."
+            )
+
+    def _build_model(self, variant: int, parameters: np.ndarray) -> mujoco.MjModel:
         spec = panda.build_panda_spec(ROBOT_BASE_POS)
         panda.configure_physics(spec, PHYSICS_DT)
         add_environment(spec, self.render_size)
         add_fixed_box(spec, PEDESTAL)
-        for box in (*self.task.surfaces, *self.task.obstacles):
+        for box in (*self.task.surfaces_for(parameters), *self.task.obstacles_for(parameters)):
             add_fixed_box(spec, box)
         add_table_legs(spec, TABLE)
         for camera in CAMERAS.values():
@@ -211,25 +229,30 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
             add_object(spec, obj)
         return spec.compile()
 
-    def _load_variant(self, variant: int) -> None:
+    def _load_variant(self, variant: int, parameters: np.ndarray | None = None) -> None:
         """Switch to the model of ``variant``, compiled on first use and kept.
 
         At most ``MAX_CACHED_MODELS`` stay compiled, the oldest dropped first, so that
         PickPlace-19 and -72 reuse recent objects' models without holding one per object.
         """
-        if variant == self._variant:
+        parameters = self._parameters if parameters is None else np.asarray(parameters, float)
+        if variant == self._variant and np.array_equal(parameters, self._parameters):
             return
-        if variant not in self._models:
+        key = (variant, tuple(float(p) for p in parameters))
+        if key not in self._models:
             if len(self._models) >= MAX_CACHED_MODELS:
                 del self._models[next(iter(self._models))]
-            self._models[variant] = self._build_model(variant)
-        self.model = self._models[variant]
+            self._models[key] = self._build_model(variant, parameters)
+        self.model = self._models[key]
+        self._parameters = parameters.copy()
+        self._surfaces = self.task.surfaces_for(parameters)
         self._model_token += 1
         self.data = mujoco.MjData(self.model)
         self.index = SceneIndex.from_model(
             self.model,
             tuple(o.name for o in self.task.objects_for(variant)),
-            tuple(s.name for s in self.task.surfaces),
+            tuple(s.name for s in self._surfaces),
+            tuple(s.support_group for s in self._surfaces),
         )
         # Renderers hold the model they were made for.
         for renderer in (self._camera_renderer, self._video_renderer):
@@ -266,7 +289,10 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
             low = np.tile(np.array([-ROOM_HALF_SIZE] * 3 + [-1.0] * 4), count)
             if self.tcp_relative_state:
                 low = np.concatenate([low, np.full(RELATIVE_DIM * count, -2 * ROOM_HALF_SIZE)])
-            entries["environment_state"] = spaces.Box(low, -low, low.shape, np.float64)
+            parameters_low, parameters_high = self.task.scene_parameter_bounds()
+            high = np.concatenate([-low, parameters_high])
+            low = np.concatenate([low, parameters_low])
+            entries["environment_state"] = spaces.Box(low, high, low.shape, np.float64)
         return spaces.Dict(entries)
 
     # --- Gymnasium API ----------------------------------------------------------------
@@ -275,27 +301,34 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
     ) -> tuple[dict[str, Any], dict[str, Any]]:
         super().reset(seed=seed)
         options = options or {}
-        unknown = set(options) - {"sim_state"}
+        unknown = set(options) - {"sim_state", "receptacle_split"}
         if unknown:
             raise InvalidInputError(
-                f"Unknown reset options {sorted(unknown)}; supported: ['sim_state']."
+                f"Unknown reset options {sorted(unknown)}; supported: ['receptacle_split', "
+                "'sim_state']."
             )
+        split = options.get("receptacle_split", self.receptacle_split)
+        self._check_split(self.task, split)
         if options.get("sim_state") is not None:
             self.set_sim_state(options["sim_state"])
         else:
-            self._reset_to_sampled_scene()
+            self._reset_to_sampled_scene(split)
         self._has_reset = True
         return self._observation(), self._info()
 
-    def _reset_to_sampled_scene(self) -> None:
+    def _reset_to_sampled_scene(self, split: str) -> None:
         variant = self.task.sample_variant(self.np_random)
-        self._load_variant(variant)
+        parameters = self.task.sample_scene_parameters(self.np_random, split)
+        self._load_variant(variant, parameters)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[self.index.arm_qpos] = panda.HOME_ARM_QPOS
         self.data.qpos[self.index.finger_qpos] = panda.FINGER_OPEN
         self.data.ctrl[self.index.arm_actuators] = panda.HOME_ARM_QPOS
         self.data.ctrl[self.index.gripper_actuator] = panda.FINGER_OPEN
-        placements = self.task.sample_placements(self.np_random, variant)
+        if len(parameters):
+            placements = self.task.sample_placements(self.np_random, variant, parameters)
+        else:
+            placements = self.task.sample_placements(self.np_random, variant)
         for slot, name in enumerate(self.index.object_names):
             address = self.index.object_qpos[slot]
             self.data.qpos[address : address + 3] = placements[name].position
@@ -405,6 +438,7 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         if self.tcp_relative_state:
             tcp = self.data.xpos[self.index.tcp_body]
             parts += [self.data.xpos[b] - tcp for b in bodies]
+        parts.append(self._parameters)
         return np.concatenate(parts).astype(np.float64)
 
     def is_success(self) -> bool:
@@ -421,17 +455,29 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         return self._variant
 
     @property
+    def scene_parameters(self) -> np.ndarray:
+        """The episode's scene parameters (``task.scene_parameter_names``), e.g. a shelf's
+        sizes; empty for a fixed scene."""
+        return self._parameters.copy()
+
+    @property
     def sim_state_size(self) -> int:
-        return self._mj_state_size + self._servo.state_size + int(self._has_variants)
+        return (
+            self._mj_state_size
+            + self._servo.state_size
+            + int(self._has_variants)
+            + len(self.task.scene_parameter_names)
+        )
 
     def get_sim_state(self) -> np.ndarray:
         """Flat float64 vector: MuJoCo's full integration state, then the servo's state,
-        then (for tasks with several object variants) the variant index."""
+        then (for tasks with several object variants) the variant index, then (for tasks
+        with scene parameters) those parameters."""
         self._require_reset("get_sim_state()")
         mj_state = np.empty(self._mj_state_size)
         mujoco.mj_getState(self.model, self.data, mj_state, STATE_SPEC)
         variant = [float(self._variant)] if self._has_variants else []
-        return np.concatenate([mj_state, self._servo.get_state(), variant])
+        return np.concatenate([mj_state, self._servo.get_state(), variant, self._parameters])
 
     def set_sim_state(self, sim_state: np.ndarray) -> None:
         """Restore a vector from :meth:`get_sim_state` exactly (bitwise)."""
@@ -444,15 +490,20 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
         if not np.all(np.isfinite(state)):
             raise InvalidInputError("sim_state contains NaN or inf; it is corrupt.")
         servo_end = self._mj_state_size + self._servo.state_size
+        variant = self._variant
         if self._has_variants:
-            variant = state[servo_end]
-            if variant != round(variant) or not 0 <= variant < self.task.num_variants:
+            stored = state[servo_end]
+            if stored != round(stored) or not 0 <= stored < self.task.num_variants:
                 raise InvalidInputError(
-                    f"sim_state names object variant {variant}, but {self.task.name} has "
+                    f"sim_state names object variant {stored}, but {self.task.name} has "
                     f"variants 0..{self.task.num_variants - 1}; the state is corrupt or from "
                     "another env id."
                 )
-            self._load_variant(int(variant))
+            variant = int(stored)
+        parameters = state[servo_end + int(self._has_variants) :]
+        self.task.check_scene_parameters(parameters)
+        if self._has_variants or len(parameters):
+            self._load_variant(variant, parameters)
         mujoco.mj_resetData(self.model, self.data)
         mujoco.mj_setState(self.model, self.data, state[: self._mj_state_size], STATE_SPEC)
         self._servo.set_state(state[self._mj_state_size : servo_end])
@@ -529,8 +580,14 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
             )
         )
         surfaces = tuple(
-            Surface(s.name, Pose(s.center, (1.0, 0.0, 0.0, 0.0)), s.half_extents)
-            for s in self.task.surfaces
+            Surface(
+                s.name,
+                Pose(s.center, (1.0, 0.0, 0.0, 0.0)),
+                s.half_extents,
+                s.clearance_above,
+                s.support_group,
+            )
+            for s in self._surfaces
         )
         held = held_objects(self.model, self.data, self.index)
         return WorldState(
@@ -544,7 +601,7 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
 
     def _oracle_geometry(self, spec: ObjectSpec) -> ObjectGeometry:
         if spec not in self._geometries:
-            self._geometries[spec] = _oracle_geometry(spec)
+            self._geometries[spec] = _oracle_geometry(spec, self.task.uses_shelf_grasps)
         return self._geometries[spec]
 
     def collision_world(self) -> CollisionWorld:

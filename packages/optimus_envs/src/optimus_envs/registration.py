@@ -47,6 +47,7 @@ class EnvRegistration:
 
 _PICK_PLACE = "optimus_envs.envs.pick_place:PickPlaceEnv"
 _MULTI_PICK_PLACE = "optimus_envs.envs.pick_place:MultiPickPlaceEnv"
+_SHELF_PICK = "optimus_envs.envs.shelf:ShelfPickEnv"
 
 # Longest demonstrations: the Stack family's over 200 episodes of
 # benchmarks/tamp_success.py, the PickPlace family's over 50 (PickPlace-1/19/72, Two) or
@@ -64,6 +65,10 @@ REGISTRATIONS: tuple[EnvRegistration, ...] = (
     EnvRegistration("PickPlaceThree", _MULTI_PICK_PLACE, 622, {"num_objects": 3}),
     EnvRegistration("PickPlaceFour", _MULTI_PICK_PLACE, 572, {"num_objects": 4}),
     EnvRegistration("PickPlaceBins", "optimus_envs.envs.pick_place:PickPlaceBinsEnv", 592),
+    EnvRegistration("ShelfPick-1", _SHELF_PICK, 150, {"object_set": "1"}),
+    EnvRegistration("ShelfPick-19", _SHELF_PICK, 150, {"object_set": "19"}),
+    EnvRegistration("ShelfPick-72", _SHELF_PICK, 150, {"object_set": "72"}),
+    EnvRegistration("ShelfReceptacle", "optimus_envs.envs.shelf:ShelfReceptacleEnv", 150),
 )
 
 ENV_IDS: tuple[str, ...] = tuple(r.env_id for r in REGISTRATIONS)

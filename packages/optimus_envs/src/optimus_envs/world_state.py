@@ -8,7 +8,7 @@ tested against plain data. Arrays are read-only copies.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -90,7 +90,9 @@ class MeshGeometry:
     ``vertices``/``faces`` are the visual mesh, ``convex_parts`` the CoACD hulls the
     simulation collides (vertex arrays), ``grasps`` the TCP poses (N, 4, 4) in the object
     frame that held in MuJoCo with the env's gripper and ``grasp_widths`` their finger
-    openings (m). ``library_name`` and ``category`` identify the object in the library.
+    openings (m). ``shelf_grasps``/``shelf_grasp_widths`` are the grasps that approach
+    horizontally and held when validated under a shelf's rung (empty unless the task
+    needs them). ``library_name`` and ``category`` identify the object in the library.
     """
 
     library_name: str
@@ -100,6 +102,8 @@ class MeshGeometry:
     convex_parts: tuple[np.ndarray, ...]
     grasps: np.ndarray
     grasp_widths: np.ndarray
+    shelf_grasps: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4)))
+    shelf_grasp_widths: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "vertices", _frozen_array(self.vertices, np.float64, 3))
@@ -113,6 +117,15 @@ class MeshGeometry:
             )
         object.__setattr__(self, "grasps", grasps)
         object.__setattr__(self, "grasp_widths", _frozen_array(self.grasp_widths, np.float64))
+        shelf = _frozen_array(self.shelf_grasps, np.float64).reshape(-1, 4, 4)
+        shelf.setflags(write=False)
+        object.__setattr__(self, "shelf_grasps", shelf)
+        widths = _frozen_array(self.shelf_grasp_widths, np.float64)
+        if len(widths) != len(shelf):
+            raise InvalidInputError(
+                f"{len(shelf)} shelf grasps but {len(widths)} widths; they come in pairs."
+            )
+        object.__setattr__(self, "shelf_grasp_widths", widths)
 
     def vertical_extent(self, rotation: np.ndarray) -> tuple[float, float]:
         """How far the mesh reaches below and above its origin when turned by ``rotation``."""
@@ -163,14 +176,19 @@ class MovableObject:
 
 @dataclass(frozen=True)
 class Surface:
-    """A static box whose top face supports objects (table, platforms).
+    """A static box whose top face supports objects (table, platforms, shelf rungs).
 
-    ``pose`` is the box centre; the support plane is at ``top_z``.
+    ``pose`` is the box centre; the support plane is at ``top_z``. ``clearance_above`` is
+    the free height over the top face up to the next board (None: open above), where a
+    hand from above cannot enter; ``support_group`` names supports that exclude one
+    another (an object on one rung of a shelf touches no other).
     """
 
     name: str
     pose: Pose
     half_extents: np.ndarray
+    clearance_above: float | None = None
+    support_group: str | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "half_extents", _frozen(self.half_extents, (3,)))

@@ -232,3 +232,10 @@ TASK_OBJECTS: dict[str, str] = {
     "cereal_box": "cereal_box_00",
     "bread": "bread_00",
 }
+
+# Objects the Shelf tasks draw from: each needs grasps that enter a shelf from the side.
+SHELF_OBJECT_SETS: dict[str, tuple[str, ...]] = {
+    "1": ("can_00",),
+    "19": ("can_00", "bottle_00", "jar_00"),
+    "72": ("can_00", "bottle_00", "jar_00"),
+}

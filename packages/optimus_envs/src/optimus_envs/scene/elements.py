@@ -65,12 +65,20 @@ ObjectSpec = BoxObjectSpec | MeshObjectSpec
 
 @dataclass(frozen=True)
 class FixedBoxSpec:
-    """A static box whose top face is a support surface (table, platform)."""
+    """A static box whose top face is a support surface (table, platform, shelf rung).
+
+    ``clearance_above`` is the free height over the top face up to the next board (a
+    shelf's rung above), None where it is open: planners read it to approach from the
+    side. ``support_group`` names supports that exclude one another: an object resting on
+    one of a group must touch no other (a shelf's rungs).
+    """
 
     name: str
     center: Vec3
     half_extents: Vec3
     rgba: RGBA
+    clearance_above: float | None = None
+    support_group: str | None = None
 
     @property
     def top_z(self) -> float:
@@ -140,5 +148,86 @@ class BinSpec:
                 (cx, cy - sy / 2 + t / 2, z),
                 (sx / 2 - t, t / 2, h / 2),
                 shade,
+            ),
+        )
+
+
+RUNG_NAMES = ("rung_bottom", "rung_middle", "rung_top")
+
+
+@dataclass(frozen=True)
+class ShelfSpec:
+    """A shelf standing on the table, open towards the robot (-x): three rungs, two side
+    walls and a back panel, each a static box.
+
+    ``front_x`` is the x of the open front, ``width`` and ``depth`` the rungs' inner size
+    (along y and x) and ``height`` the walls' height above ``base_z`` (the table top).
+    The rungs divide the height evenly: the bottom one lies on the table, and each rung
+    is ``height / 3`` above the one below (a 1 m shelf leaves 0.31 m between rungs,
+    where a hand from above cannot enter).
+    """
+
+    front_x: float
+    center_y: float
+    base_z: float
+    height: float = 1.0
+    width: float = 0.5
+    depth: float = 0.25
+    board_thickness: float = 0.02
+    wall_thickness: float = 0.02
+    rgba: RGBA = (0.62, 0.47, 0.33, 1.0)
+
+    def __post_init__(self) -> None:
+        if min(self.height, self.width, self.depth) <= 0:
+            raise InvalidInputError(f"Shelf sizes must be positive, got {self}.")
+
+    @property
+    def spacing(self) -> float:
+        """Height from one rung's top face to the next one's."""
+        return (self.height - self.board_thickness) / len(RUNG_NAMES)
+
+    @property
+    def clearance(self) -> float:
+        """Free height between a rung's top face and the underside of the rung above."""
+        return self.spacing - self.board_thickness
+
+    def rung_top_z(self, level: int) -> float:
+        return self.base_z + self.board_thickness + level * self.spacing
+
+    def rungs(self) -> tuple[FixedBoxSpec, ...]:
+        """``rung_bottom``, ``rung_middle`` and ``rung_top``: supports, one group."""
+        t = self.board_thickness
+        cx = self.front_x + self.depth / 2
+        half = (self.depth / 2, self.width / 2, t / 2)
+        shade = tuple(c * 1.08 for c in self.rgba[:3])
+        return tuple(
+            FixedBoxSpec(
+                name,
+                (cx, self.center_y, self.rung_top_z(level) - t / 2),
+                half,
+                (*shade, self.rgba[3]),  # type: ignore[arg-type]
+                clearance_above=self.clearance if level < len(RUNG_NAMES) - 1 else None,
+                support_group="shelf_rungs",
+            )
+            for level, name in enumerate(RUNG_NAMES)
+        )
+
+    def walls(self) -> tuple[FixedBoxSpec, ...]:
+        """The side walls (``shelf_wall_left`` at +y, ``shelf_wall_right``) and
+        ``shelf_back``: obstacles."""
+        t, h = self.wall_thickness, self.height
+        z = self.base_z + h / 2
+        outer_depth = self.depth + t
+        cx = self.front_x + outer_depth / 2
+        side = (outer_depth / 2, t / 2, h / 2)
+        offset = self.width / 2 + t / 2
+        return (
+            FixedBoxSpec("shelf_wall_left", (cx, self.center_y + offset, z), side, self.rgba),
+            FixedBoxSpec("shelf_wall_right", (cx, self.center_y - offset, z), side, self.rgba),
+            FixedBoxSpec(
+                "shelf_back",
+                (self.front_x + self.depth + t / 2, self.center_y, z),
+                (t / 2, self.width / 2, h / 2),
+                self.rgba,
             ),
         )

@@ -39,10 +39,16 @@ class SceneIndex:
     object_geoms: tuple[np.ndarray, ...]
     surface_names: tuple[str, ...]
     surface_geoms: np.ndarray
+    # Per surface, the group of supports it excludes (FixedBoxSpec.support_group) or None.
+    surface_groups: tuple[str | None, ...] = ()
 
     @classmethod
     def from_model(
-        cls, model: mujoco.MjModel, object_names: tuple[str, ...], surface_names: tuple[str, ...]
+        cls,
+        model: mujoco.MjModel,
+        object_names: tuple[str, ...],
+        surface_names: tuple[str, ...],
+        surface_groups: tuple[str | None, ...] = (),
     ) -> SceneIndex:
         joint = mujoco.mjtObj.mjOBJ_JOINT
         arm_joints = _ids(model, joint, panda.ARM_JOINT_NAMES)
@@ -75,6 +81,26 @@ class SceneIndex:
             object_geoms=tuple(np.flatnonzero(model.geom_bodyid == body) for body in object_bodies),
             surface_names=surface_names,
             surface_geoms=_ids(model, mujoco.mjtObj.mjOBJ_GEOM, surface_names),
+            surface_groups=surface_groups or (None,) * len(surface_names),
+        )
+
+    def group_rivals(self, surface: str) -> np.ndarray:
+        """The geoms of the other surfaces in ``surface``'s support group (none if it has
+        no group)."""
+        if surface not in self.surface_names:
+            return np.zeros(0, dtype=np.int64)
+        group = self.surface_groups[self.surface_names.index(surface)]
+        if group is None:
+            return np.zeros(0, dtype=np.int64)
+        return np.array(
+            [
+                geom
+                for name, geom, other in zip(
+                    self.surface_names, self.surface_geoms, self.surface_groups, strict=True
+                )
+                if other == group and name != surface
+            ],
+            dtype=np.int64,
         )
 
     def object_slot(self, name: str) -> int:

@@ -40,6 +40,10 @@ CAMERAS: dict[str, CameraSpec] = {
         CameraSpec("front_wide", pos=(1.25, 0.0, 1.5), target=(0.45, 0.0, 0.8), fovy=58.0),
         CameraSpec("left_shoulder", pos=(0.35, 0.75, 1.45), target=_LOOK_AT, fovy=50.0),
         CameraSpec("right_shoulder", pos=(0.35, -0.75, 1.45), target=_LOOK_AT, fovy=50.0),
+        # The Shelf family's shoulder views: in front of the shelf's open face, to either
+        # side of the arm, looking in at both the bottom and the middle rung.
+        CameraSpec("shelf_left", pos=(0.1, 0.66, 1.3), target=(0.62, -0.02, 1.02), fovy=55.0),
+        CameraSpec("shelf_right", pos=(0.1, -0.66, 1.3), target=(0.62, 0.02, 1.02), fovy=55.0),
         # Behind the fingers, looking along the approach axis (hand +z).
         CameraSpec(
             "wrist",

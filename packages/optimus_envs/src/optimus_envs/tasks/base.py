@@ -39,6 +39,9 @@ class Task(ABC):
     name: str
     #: Camera names observed by default (the paper's choice for this task).
     default_cameras: tuple[str, ...]
+    #: Whether the oracle carries each object's shelf grasps (horizontal approaches,
+    #: validated under a rung), which cost a validation build per object.
+    uses_shelf_grasps: bool = False
 
     @property
     @abstractmethod
@@ -55,9 +58,41 @@ class Task(ABC):
         """Static boxes that are not supports (bin walls); none by default."""
         return ()
 
+    #: Names of the per-episode scene parameters (a receptacle's sizes) in the order
+    #: ``get_sim_state()`` and ``environment_state`` carry them; empty for a fixed scene.
+    scene_parameter_names: tuple[str, ...] = ()
+    #: The splits :meth:`sample_scene_parameters` draws from: "train" for data
+    #: generation, "eval" for a held-out set (the ``receptacle_split`` option).
+    scene_parameter_splits: tuple[str, ...] = ("train", "eval")
+
     @property
     def num_variants(self) -> int:
         return 1
+
+    def sample_scene_parameters(self, rng: np.random.Generator, split: str) -> np.ndarray:
+        """The scene parameters of a new episode, drawn after the variant; a fixed scene
+        has none and draws nothing from ``rng``."""
+        return np.zeros(0)
+
+    def check_scene_parameters(self, parameters: np.ndarray) -> None:
+        """Raise unless ``parameters`` could have been drawn (a restored state's)."""
+        if len(parameters) != len(self.scene_parameter_names):
+            raise InvalidInputError(
+                f"{self.name} has {len(self.scene_parameter_names)} scene parameters, got "
+                f"{len(parameters)}."
+            )
+
+    def scene_parameter_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of every scene parameter (for the observation space)."""
+        return np.zeros(0), np.zeros(0)
+
+    def surfaces_for(self, parameters: np.ndarray) -> tuple[FixedBoxSpec, ...]:
+        """The support surfaces of a scene with ``parameters`` (:attr:`surfaces` if fixed)."""
+        return self.surfaces
+
+    def obstacles_for(self, parameters: np.ndarray) -> tuple[FixedBoxSpec, ...]:
+        """The obstacles of a scene with ``parameters`` (:attr:`obstacles` if fixed)."""
+        return self.obstacles
 
     def objects_for(self, variant: int) -> tuple[ObjectSpec, ...]:
         """The movable objects of ``variant`` (same names and order for every variant)."""
@@ -80,9 +115,10 @@ class Task(ABC):
 
     @abstractmethod
     def sample_placements(
-        self, rng: np.random.Generator, variant: int = 0
+        self, rng: np.random.Generator, variant: int = 0, parameters: np.ndarray | None = None
     ) -> dict[str, ObjectPlacement]:
-        """Initial object placements for one episode of ``variant``, drawn from ``rng`` only."""
+        """Initial object placements for one episode of ``variant`` (and, for a task with
+        scene parameters, of ``parameters``), drawn from ``rng`` only."""
 
     @property
     @abstractmethod

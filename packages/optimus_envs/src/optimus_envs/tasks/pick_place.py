@@ -105,7 +105,7 @@ class PickPlaceTask(Task):
         return "move the object from the grey platform to the teal platform"
 
     def sample_placements(
-        self, rng: np.random.Generator, variant: int = 0
+        self, rng: np.random.Generator, variant: int = 0, parameters: np.ndarray | None = None
     ) -> dict[str, ObjectPlacement]:
         spec = self.object_spec(variant)
         x, y = uniform_on_platform(rng, START_PLATFORM, footprint_radius(spec))
@@ -215,7 +215,7 @@ class MultiPickPlaceTask(_BinsTask):
         return f"put the {', '.join(self.roles)} each into its own bin"
 
     def sample_placements(
-        self, rng: np.random.Generator, variant: int = 0
+        self, rng: np.random.Generator, variant: int = 0, parameters: np.ndarray | None = None
     ) -> dict[str, ObjectPlacement]:
         self._check_variant(variant)
         return self._placements(rng, list(self.platforms))
@@ -253,7 +253,7 @@ class PickPlaceBinsTask(_BinsTask):
         return "sort the milk, the soda can, the cereal and the bread into their own bins"
 
     def sample_placements(
-        self, rng: np.random.Generator, variant: int = 0
+        self, rng: np.random.Generator, variant: int = 0, parameters: np.ndarray | None = None
     ) -> dict[str, ObjectPlacement]:
         self._check_variant(variant)
         return self._placements(rng, [SOURCE_BIN.floor()] * len(self.roles))

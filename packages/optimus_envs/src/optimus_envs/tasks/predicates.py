@@ -133,11 +133,14 @@ def _mesh_rests_on(
     tolerance: RestingTolerance,
 ) -> bool:
     """A household object rests on a support in any stable pose: it touches the support,
-    its centre of mass lies over (and above) the support's top face, and it is nearly
-    still."""
+    its centre of mass lies over (and above) the support's top face, it is nearly still,
+    and it touches no rival support (another rung of the same shelf)."""
     slot = index.object_slot(upper)
     base = _support_box(model, data, index, support)
     if not in_contact(data, index.object_geoms[slot], base.geoms):
+        return False
+    rivals = index.group_rivals(support)
+    if rivals.size and in_contact(data, index.object_geoms[slot], rivals):
         return False
     centre = data.xipos[index.object_bodies[slot]].copy()
     if not base.covers(centre):
@@ -167,6 +170,9 @@ def rests_on(
     top = _object_box(model, data, index, upper)
     base = _support_box(model, data, index, support)
     if not in_contact(data, top.geoms, base.geoms):
+        return False
+    rivals = index.group_rivals(support)
+    if rivals.size and in_contact(data, top.geoms, rivals):
         return False
     if not base.covers(top.position):
         return False

@@ -87,7 +87,7 @@ class StackTask(Task):
         return f"stack the blocks bottom to top: {_order_phrase(self.num_blocks)}"
 
     def sample_placements(
-        self, rng: np.random.Generator, variant: int = 0
+        self, rng: np.random.Generator, variant: int = 0, parameters: np.ndarray | None = None
     ) -> dict[str, ObjectPlacement]:
         cx, cy, _ = WORKSPACE_CENTER
         half = STACK_AREA_SIZE / 2
@@ -160,7 +160,7 @@ class StackAdaptTask(Task):
         return (cx - hx + inset, cx + hx - inset, cy - hy + inset, cy + hy - inset)
 
     def sample_placements(
-        self, rng: np.random.Generator, variant: int = 0
+        self, rng: np.random.Generator, variant: int = 0, parameters: np.ndarray | None = None
     ) -> dict[str, ObjectPlacement]:
         base_on_target = bool(rng.random() < 0.5)
         platforms = [TARGET_PLATFORM if base_on_target else OTHER_PLATFORM]

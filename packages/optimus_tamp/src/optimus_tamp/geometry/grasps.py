@@ -71,6 +71,20 @@ def mesh_grasps(geometry: MeshGeometry) -> list[Grasp]:
     ]
 
 
+def side_grasps(geometry: ObjectGeometry) -> list[Grasp]:
+    """The candidates for reaching an object under a board (a shelf rung): a mesh's shelf
+    grasp set (horizontal approaches validated under a rung), or every box grasp (the
+    ranking keeps the horizontal ones for the box's pose)."""
+    if isinstance(geometry, BoxGeometry):
+        return box_grasps(geometry.half_extents)
+    return [
+        Grasp(f"{geometry.library_name}_shelf_grasp{i}", transform.copy(), float(width))
+        for i, (transform, width) in enumerate(
+            zip(geometry.shelf_grasps, geometry.shelf_grasp_widths, strict=True)
+        )
+    ]
+
+
 def object_grasps(geometry: ObjectGeometry) -> list[Grasp]:
     """The grasp stream's candidates for one object, whatever its geometry."""
     if isinstance(geometry, BoxGeometry):
@@ -97,3 +111,52 @@ def rank_grasps(
         return (-round(downwardness, 3), rotation_angle(reference_tcp[:3, :3], tcp[:3, :3]))
 
     return sorted(grasps, key=key)
+
+
+def rank_side_grasps(
+    grasps: list[Grasp],
+    object_pose: np.ndarray,
+    reference_tcp: np.ndarray,
+    robot_base: np.ndarray,
+    max_tilt_deg: float,
+) -> list[Grasp]:
+    """The horizontal grasps for an object pose, best first: the approach closest to
+    straight away from the robot (a front approach keeps the arm clear of a shelf's side
+    walls), then the least tilted, then the least wrist rotation, each in 10-degree bins.
+
+    A grasp is horizontal when its approach (TCP +z) is within ``max_tilt_deg`` of the
+    horizontal plane in the world.
+    """
+    outward = object_pose[:2, 3] - robot_base[:2]
+    outward = outward / max(float(np.linalg.norm(outward)), 1e-9)
+    limit = np.sin(np.deg2rad(max_tilt_deg))
+    scored = []
+    for grasp in grasps:
+        tcp = object_pose @ grasp.tcp_in_object
+        approach = tcp[:3, 2]
+        if abs(approach[2]) > limit:
+            continue
+        horizontal = approach[:2] / max(float(np.linalg.norm(approach[:2])), 1e-9)
+        off_front = np.degrees(np.arccos(np.clip(horizontal @ outward, -1.0, 1.0)))
+        tilt = np.degrees(np.arcsin(min(abs(float(approach[2])), 1.0)))
+        turn = np.degrees(rotation_angle(reference_tcp[:3, :3], tcp[:3, :3]))
+        scored.append((round(off_front / 10), round(tilt / 10), turn, grasp))
+    scored.sort(key=lambda item: item[:3])
+    return [grasp for *_, grasp in scored]
+
+
+def exit_distance(
+    point_xy: np.ndarray, direction_xy: np.ndarray, support: np.ndarray, half_extents: np.ndarray
+) -> float:
+    """How far from ``point_xy`` backwards along ``direction_xy`` (a unit vector) the ray
+    leaves the support box's footprint (``support`` its 4x4 pose)."""
+    rotation = support[:2, :2]
+    local = rotation.T @ (np.asarray(point_xy) - support[:2, 3])
+    back = rotation.T @ -np.asarray(direction_xy)
+    distances = []
+    for axis in range(2):
+        if abs(back[axis]) < 1e-9:
+            continue
+        bound = half_extents[axis] if back[axis] > 0 else -half_extents[axis]
+        distances.append((bound - local[axis]) / back[axis])
+    return max(0.0, min(distances)) if distances else 0.0

@@ -27,7 +27,14 @@ import numpy as np
 from optimus_envs.planning import MeshGeometry
 from optimus_tamp.errors import InvalidInputError
 from optimus_tamp.geometry.collision import GRASP_CONTACT_BODIES, CollisionChecker
-from optimus_tamp.geometry.grasps import Grasp, object_grasps, rank_grasps
+from optimus_tamp.geometry.grasps import (
+    Grasp,
+    exit_distance,
+    object_grasps,
+    rank_grasps,
+    rank_side_grasps,
+    side_grasps,
+)
 from optimus_tamp.geometry.motion import plan_motion
 from optimus_tamp.geometry.placements import (
     DEFAULT_CLEARANCE,
@@ -157,6 +164,9 @@ class SkeletonBinder:
         self._grasp_sets = {
             name: object_grasps(geometry) for name, geometry in scene.geometries.items()
         }
+        self._side_grasp_sets = {
+            name: side_grasps(geometry) for name, geometry in scene.geometries.items()
+        }
         self._stable_rotations: dict[str, list[np.ndarray]] = {}
 
     def _other_stable_rotations(self, obj: str) -> list[np.ndarray] | None:
@@ -195,7 +205,8 @@ class SkeletonBinder:
         result.frontier = max(result.frontier, index)
         blockers: list[frozenset[str]] = []
         tried = 0
-        for candidate in self._candidates(step, state, values, blockers, budget):
+        side = self._reached_from_the_side(index, steps, state)
+        for candidate in self._candidates(step, state, values, blockers, budget, side):
             if budget.exhausted:
                 result.reason = result.reason or "binding budget ran out"
                 return None
@@ -303,6 +314,23 @@ class SkeletonBinder:
         return shortcut(result.path, checker, self.rng, self.config.timing.shortcut_iterations)
 
     # --- candidates ----------------------------------------------------------------------
+    def _reached_from_the_side(
+        self, index: int, steps: list[ManipulationStep], state: SceneState
+    ) -> bool:
+        """Whether the step's support has a board above it (a shelf rung), so the hand
+        must come in horizontally; a pick also takes a side grasp when the object's next
+        place is under a board, since the hand keeps its grasp."""
+        step = steps[index]
+        covered = self.scene.covered
+        if step.kind == "place":
+            return step.argument("r") in covered
+        if state.supports.get(step.obj) in covered:
+            return True
+        for later in steps[index + 1 :]:
+            if later.kind == "place" and later.obj == step.obj:
+                return later.argument("r") in covered
+        return False
+
     def _candidates(
         self,
         step: ManipulationStep,
@@ -310,11 +338,12 @@ class SkeletonBinder:
         values: dict[str, object],
         blockers: list[frozenset[str]],
         budget: _Budget,
+        side: bool,
     ) -> Iterator[_Candidate]:
         if step.kind == "pick":
-            yield from self._pick_candidates(step, state, values, blockers, budget)
+            yield from self._pick_candidates(step, state, values, blockers, budget, side)
         else:
-            yield from self._place_candidates(step, state, values, blockers, budget)
+            yield from self._place_candidates(step, state, values, blockers, budget, side)
 
     def _note_blockers(
         self, hits: set[str] | None, ignore: set[str], blockers: list[frozenset[str]]
@@ -329,26 +358,64 @@ class SkeletonBinder:
         return False
 
     def _grasp_options(
-        self, step: ManipulationStep, state: SceneState, values: dict
+        self, step: ManipulationStep, state: SceneState, values: dict, side: bool
     ) -> list[Grasp]:
         name = step.argument("g")
         if name in values:
             return [values[name]]  # type: ignore[list-item]
         reference = self.scene.kinematics.fk(self.ik_seed)
-        ranked = rank_grasps(self._grasp_sets[step.obj], state.object_poses[step.obj], reference)
+        pose = state.object_poses[step.obj]
+        if side:
+            ranked = rank_side_grasps(
+                self._side_grasp_sets[step.obj],
+                pose,
+                reference,
+                self.scene.kinematics.base[:3, 3],
+                self.config.binding.side_max_tilt_deg,
+            )
+        else:
+            ranked = rank_grasps(self._grasp_sets[step.obj], pose, reference)
         return ranked[: self.config.binding.max_grasp_candidates]
 
-    def _approach(self, tcp_target: np.ndarray) -> list[np.ndarray] | None:
-        """IK for the pose above ``tcp_target`` and the straight descent onto it."""
+    def _approach(
+        self, tcp_target: np.ndarray, side_support: str | None = None
+    ) -> list[np.ndarray] | None:
+        """IK for the approach's first pose and the straight moves onto ``tcp_target``.
+
+        From above by default: the pose ``approach_distance`` above, then straight down.
+        Under a board (``side_support``, a shelf rung): from outside the support's
+        footprint along the grasp's horizontal approach, ``side_lift`` above the target,
+        straight in, then straight down onto it; the retreat reverses it (up, then out),
+        so the hand leaves the shelf before moving up or down.
+        """
         kinematics = self.scene.kinematics
-        above = tcp_target.copy()
-        above[2, 3] += self.config.binding.approach_distance
-        start = kinematics.ik(above, self.ik_seed, self.config.ik, self.rng)
+        binding = self.config.binding
+        if side_support is None:
+            above = tcp_target.copy()
+            above[2, 3] += binding.approach_distance
+            start = kinematics.ik(above, self.ik_seed, self.config.ik, self.rng)
+            if start is None:
+                return None
+            return kinematics.straight_line(
+                start, tcp_target, binding.straight_line_step, self.config.ik
+            )
+        direction = tcp_target[:2, 2] / max(float(np.linalg.norm(tcp_target[:2, 2])), 1e-9)
+        support = self.scene.surfaces[side_support]
+        back = exit_distance(tcp_target[:2, 3], direction, support.pose, support.half_extents)
+        lifted = tcp_target.copy()
+        lifted[2, 3] += binding.side_lift
+        outside = lifted.copy()
+        outside[:2, 3] -= direction * (back + binding.side_exit_margin)
+        start = kinematics.ik(outside, self.ik_seed, self.config.ik, self.rng)
         if start is None:
             return None
-        return kinematics.straight_line(
-            start, tcp_target, self.config.binding.straight_line_step, self.config.ik
+        inward = kinematics.straight_line(start, lifted, binding.straight_line_step, self.config.ik)
+        if inward is None:
+            return None
+        down = kinematics.straight_line(
+            inward[-1], tcp_target, binding.straight_line_step, self.config.ik
         )
+        return None if down is None else [*inward, *down[1:]]
 
     def _pick_candidates(
         self,
@@ -357,14 +424,16 @@ class SkeletonBinder:
         values: dict,
         blockers: list[frozenset[str]],
         budget: _Budget,
+        side: bool,
     ) -> Iterator[_Candidate]:
         obj = step.obj
         pose = state.object_poses[obj]
         support = state.supports.get(obj)
-        for grasp in self._grasp_options(step, state, values):
+        side_support = support if side and support in self.scene.covered else None
+        for grasp in self._grasp_options(step, state, values, side):
             if budget.out_of_time:
                 return
-            path = self._approach(pose @ grasp.tcp_in_object)
+            path = self._approach(pose @ grasp.tcp_in_object, side_support)
             if path is None:
                 continue
             # Descend with the hand empty, then lift the object off its support.
@@ -390,6 +459,7 @@ class SkeletonBinder:
         values: dict,
         blockers: list[frozenset[str]],
         budget: _Budget,
+        side: bool,
     ) -> Iterator[_Candidate]:
         obj, support = step.obj, step.argument("r")
         assert state.held is not None and state.held[0] == obj
@@ -416,7 +486,7 @@ class SkeletonBinder:
                 return
             if not self._note_blockers(self._placement_hits(state, obj, pose), ignore, blockers):
                 continue
-            path = self._approach(pose @ grasp.tcp_in_object)
+            path = self._approach(pose @ grasp.tcp_in_object, support if side else None)
             if path is None:
                 continue
             carrying = state.copy()

@@ -13,6 +13,13 @@ from optimus_tamp.symbolic.search import SearchConfig
 @dataclass(frozen=True)
 class BindingConfig:
     approach_distance: float = 0.08  # m, vertical approach and retreat
+    # Under a board (a shelf rung, Surface.clearance_above), the hand approaches
+    # horizontally instead: from outside the support's footprint plus ``side_exit_margin``
+    # at ``side_lift`` above the grasp, then down onto it; the retreat is the reverse.
+    side_lift: float = 0.03
+    side_exit_margin: float = 0.04
+    # A grasp counts as horizontal within this angle of the horizontal plane (deg).
+    side_max_tilt_deg: float = 25.0
     max_grasp_candidates: int = 8
     max_placement_candidates: int = 8
     straight_line_step: float = 0.01  # m between approach IK waypoints

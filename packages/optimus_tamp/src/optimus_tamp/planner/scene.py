@@ -47,6 +47,8 @@ class PlanningScene:
             s.name: SupportGeometry(s.name, s.pose.matrix(), s.half_extents.copy(), False)
             for s in world.surfaces
         }
+        # Supports with a board above them (shelf rungs): reached from the side.
+        self.covered = {s.name for s in world.surfaces if s.clearance_above is not None}
         self.collision_world = collision_world
 
     def support_geometry(self, name: str, state: SceneState) -> SupportGeometry:
