@@ -254,14 +254,13 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
             tuple(s.name for s in self._surfaces),
             tuple(s.support_group for s in self._surfaces),
         )
-        # Renderers hold the model they were made for.
+        # Renderers hold the model they were made for. They are made on first use, in
+        # the process that renders: a GL context made before a fork (AsyncVectorEnv's
+        # workers) would deadlock the children.
         for renderer in (self._camera_renderer, self._video_renderer):
             if renderer is not None:
                 renderer.close()
-        self._video_renderer = None
-        self._camera_renderer = (
-            CameraRenderer(self.model, *self.image_size) if self._has_pixels else None
-        )
+        self._camera_renderer = self._video_renderer = None
         self._variant = variant
 
     def _make_observation_space(self) -> spaces.Dict:
@@ -392,7 +391,8 @@ class OptimusEnv(gym.Env[dict[str, Any], np.ndarray]):
     def _observation(self) -> dict[str, Any]:
         obs: dict[str, Any] = {"agent_pos": self.agent_pos()}
         if self._has_pixels:
-            assert self._camera_renderer is not None
+            if self._camera_renderer is None:
+                self._camera_renderer = CameraRenderer(self.model, *self.image_size)
             obs["pixels"] = {
                 name: self._camera_renderer.render(self.data, name) for name in self.camera_names
             }
