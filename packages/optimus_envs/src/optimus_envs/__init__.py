@@ -21,7 +21,12 @@ if "MUJOCO_GL" not in os.environ:
 from optimus_envs.assets.panda_files import MissingAssetError, panda_urdf_path
 from optimus_envs.env import OptimusEnv, PhysicsDivergedError
 from optimus_envs.episode import EpisodeObserver, EpisodeRun, GripperChanges, run_episode
-from optimus_envs.errors import InvalidInputError, OptimusEnvError, UnknownNameError
+from optimus_envs.errors import (
+    InvalidInputError,
+    OptimusEnvError,
+    UnknownNameError,
+    exit_on_user_error,
+)
 from optimus_envs.registration import ENV_IDS, UnknownEnvIdError, make, register_envs
 from optimus_envs.world_state import WorldState
 
@@ -40,6 +45,7 @@ __all__ = [
     "UnknownEnvIdError",
     "UnknownNameError",
     "WorldState",
+    "exit_on_user_error",
     "make",
     "panda_urdf_path",
     "run_episode",

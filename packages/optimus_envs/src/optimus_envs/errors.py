@@ -8,6 +8,11 @@ working, and every message names the problem and the fix.
 
 from __future__ import annotations
 
+import os
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 
 class OptimusEnvError(Exception):
     """An error raised by ``optimus_envs`` itself."""
@@ -41,3 +46,21 @@ class AssetBuildError(OptimusEnvError, RuntimeError):
 
 class MissingFileError(OptimusEnvError, FileNotFoundError):
     """A file the envs were pointed to (a mesh, a grasp file, a dataset directory) is absent."""
+
+
+@contextmanager
+def exit_on_user_error(program: str, *user_errors: type[BaseException]) -> Iterator[None]:
+    """Turn a user's mistake into one line on stderr and exit status 2, as argparse does.
+
+    ``user_errors`` are the exception types that mean a bad command line or a conflicting
+    output directory: their messages already name the problem and the fix, so a
+    traceback would only bury them. Anything else is a bug and keeps its traceback, as
+    do these with ``OPTIMUS_TRACEBACK=1`` set.
+    """
+    try:
+        yield
+    except user_errors as error:
+        if os.environ.get("OPTIMUS_TRACEBACK") == "1":
+            raise
+        print(f"{program}: error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None

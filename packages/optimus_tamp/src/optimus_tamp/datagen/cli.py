@@ -109,10 +109,26 @@ def config_from_args(args: argparse.Namespace) -> DatagenConfig:
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     args = build_parser().parse_args(argv)
-    config = config_from_args(args)
-    from optimus_tamp.datagen.generate import generate
+    from optimus_envs import MissingAssetError, UnknownEnvIdError, exit_on_user_error
+    from optimus_tamp.errors import (
+        DatasetConflictError,
+        DatasetNotFoundError,
+        DemoShortfallError,
+    )
 
-    summary = generate(config)
+    user_errors = (
+        UnknownEnvIdError,
+        MissingAssetError,
+        InvalidInputError,
+        DatasetConflictError,
+        DatasetNotFoundError,
+        DemoShortfallError,
+    )
+    with exit_on_user_error("optimus-datagen", *user_errors):
+        config = config_from_args(args)
+        from optimus_tamp.datagen.generate import generate
+
+        summary = generate(config)
     print(summary.table())
     return 0
 
