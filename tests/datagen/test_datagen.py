@@ -171,6 +171,11 @@ def test_hdf5_has_the_robomimic_layout(reference):
             assert demo["obs/front_image"].dtype == np.uint8
             assert demo["obs/agent_pos"].shape == (n, 9)
             assert demo["dones"][-1] == 1 and demo["rewards"][-1] == 0.0
+            # robomimic's SequenceDataset loads next_obs by default: obs shifted by one.
+            assert set(demo["next_obs"]) == set(demo["obs"])
+            for key in demo["obs"]:
+                assert demo["next_obs"][key].shape == demo["obs"][key].shape, key
+                assert np.array_equal(demo["next_obs"][key][:-1], demo["obs"][key][1:]), key
         assert int(data.attrs["total"]) == total
         train = {n.decode() for n in handle["mask/train"][:]}
         valid = {n.decode() for n in handle["mask/valid"][:]}
@@ -274,3 +279,25 @@ def test_the_dataset_follows_the_schema_module(reference):
     for key in (schema.STATE_KEY, schema.ENVIRONMENT_STATE_KEY, schema.ACTION_KEY):
         assert key in data.column_names
     assert len(data.column(schema.SIM_STATE_KEY)[0].as_py()) == sim_state_size
+
+
+def test_robomimic_reads_the_hdf5_with_its_defaults(reference):
+    """robomimic's own SequenceDataset, as its training scripts build it (next_obs on)."""
+    robomimic_dataset = pytest.importorskip("robomimic.utils.dataset")
+    obs_utils = pytest.importorskip("robomimic.utils.obs_utils")
+
+    obs_utils.initialize_obs_utils_with_obs_specs(
+        {"obs": {"low_dim": ["agent_pos", "environment_state"], "rgb": ["front_image"]}}
+    )
+    dataset = robomimic_dataset.SequenceDataset(
+        hdf5_path=str(reference / HDF5_NAME),
+        obs_keys=("agent_pos", "environment_state", "front_image"),
+        dataset_keys=("actions", "rewards", "dones"),
+        seq_length=10,
+        filter_by_attribute="train",
+    )
+    sample = dataset[0]
+    assert sample["actions"].shape == (10, 7)
+    assert sample["obs"]["agent_pos"].shape == (10, 9)
+    assert sample["next_obs"]["front_image"].shape[-3:] in ((84, 84, 3), (3, 84, 84))
+    assert len(dataset) > 0

@@ -145,17 +145,19 @@ class Frame:
     action: np.ndarray  # the label
     executed_action: np.ndarray  # what the env was stepped with
     sim_state: np.ndarray
+    next_observation: dict[str, Any]  # after the executed action (robomimic's next_obs)
 
 
 def replay_episode(env: gym.Env, record: EpisodeRecord) -> Iterator[Frame]:
-    """Yield (observation before the action, label, executed action, simulator state) per
-    step."""
+    """Yield (observation before the action, label, executed action, simulator state,
+    observation after it) per step."""
     base = env.unwrapped
     observation, _ = env.reset(options={"sim_state": record.initial_sim_state})
     for action, stepped in zip(record.actions, record.stepped_actions, strict=True):
         state = base.get_sim_state()
-        yield Frame(observation, action, stepped, state)
-        observation, *_ = env.step(stepped)
+        next_observation, *_ = env.step(stepped)
+        yield Frame(observation, action, stepped, state, next_observation)
+        observation = next_observation
     if not np.array_equal(base.get_sim_state(), record.final_sim_state):
         raise ReplayMismatch(
             f"Replaying seed {record.seed} did not reproduce its final simulator state."

@@ -3,7 +3,9 @@
 Layout, as robomimic and MimicGen read it: ``data`` carries ``total`` and ``env_args`` (a
 JSON string with ``env_name``, ``type`` and ``env_kwargs``); each ``data/demo_i`` carries
 ``num_samples`` and holds ``actions``, ``states`` (the full simulator state, for resets),
-``rewards``, ``dones`` and ``obs/<key>``; ``mask/train`` and ``mask/valid`` list demo names.
+``rewards``, ``dones``, ``obs/<key>`` and ``next_obs/<key>`` (the observation after each
+action, which robomimic's ``SequenceDataset`` loads by default); ``mask/train`` and
+``mask/valid`` list demo names.
 ``executed_actions`` (ours) holds what the env was stepped with: ``actions`` are the
 expert's labels, and the two differ when data generation injects action noise.
 """
@@ -29,6 +31,7 @@ class DemoArrays:
     rewards: np.ndarray
     dones: np.ndarray
     obs: dict[str, np.ndarray] = field(default_factory=dict)
+    next_obs: dict[str, np.ndarray] = field(default_factory=dict)
     attrs: dict[str, object] = field(default_factory=dict)
 
 
@@ -41,10 +44,12 @@ def write_demo(group: h5py.Group, demo: DemoArrays) -> None:
     group.create_dataset("states", data=demo.states)
     group.create_dataset("rewards", data=demo.rewards)
     group.create_dataset("dones", data=demo.dones)
-    obs = group.create_group("obs")
-    for key, value in demo.obs.items():
-        options = {"compression": "gzip", "compression_opts": 4} if value.dtype == np.uint8 else {}
-        obs.create_dataset(key, data=value, **options)
+    for name, arrays in (("obs", demo.obs), ("next_obs", demo.next_obs)):
+        observations = group.create_group(name)
+        for key, value in arrays.items():
+            compressed = value.dtype == np.uint8
+            options = {"compression": "gzip", "compression_opts": 4} if compressed else {}
+            observations.create_dataset(key, data=value, **options)
 
 
 def merge_demo_files(

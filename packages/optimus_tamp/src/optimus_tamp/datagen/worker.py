@@ -137,9 +137,15 @@ def _demo_arrays(frames, cameras: tuple[str, ...], record: EpisodeRecord) -> Dem
     rewards[-1] = 0.0 if record.success else -1.0
     dones = np.zeros(count, dtype=np.int64)
     dones[-1] = 1
-    obs = {f"{c}_image": np.stack([f.observation["pixels"][c] for f in frames]) for c in cameras}
-    obs["agent_pos"] = np.stack([f.observation["agent_pos"] for f in frames])
-    obs["environment_state"] = np.stack([f.observation["environment_state"] for f in frames])
+
+    def stacked(observations: list[dict]) -> dict[str, np.ndarray]:
+        arrays = {f"{c}_image": np.stack([o["pixels"][c] for o in observations]) for c in cameras}
+        arrays["agent_pos"] = np.stack([o["agent_pos"] for o in observations])
+        arrays["environment_state"] = np.stack([o["environment_state"] for o in observations])
+        return arrays
+
+    obs = stacked([f.observation for f in frames])
+    next_obs = stacked([f.next_observation for f in frames])
     return DemoArrays(
         actions=np.stack([f.action for f in frames]),
         executed_actions=np.stack([f.executed_action for f in frames]),
@@ -147,5 +153,6 @@ def _demo_arrays(frames, cameras: tuple[str, ...], record: EpisodeRecord) -> Dem
         rewards=rewards,
         dones=dones,
         obs=obs,
+        next_obs=next_obs,
         attrs={"seed": record.seed, "image_keys": json.dumps([image_key(c) for c in cameras])},
     )
