@@ -12,9 +12,9 @@ from optimus_tamp.datagen.cli import main
 
 
 def test_an_unknown_env_id_is_one_line_listing_the_valid_ids():
+    command = ["-m", "optimus_tamp.datagen.cli", "--env", "Optimus/Nope-v0", "--num-demos", "1"]
     result = subprocess.run(
-        [sys.executable, "-m", "optimus_tamp.datagen.cli", "--env", "Optimus/Nope-v0"]
-        + ["--num-demos", "1", "--out", "/tmp/never-written"],
+        [sys.executable, *command, "--out", "/tmp/never-written"],
         capture_output=True,
         text=True,
         timeout=120,
