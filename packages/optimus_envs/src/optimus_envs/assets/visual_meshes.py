@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from tqdm import tqdm
 
 from optimus_envs.assets.cache import cache_root
 from optimus_envs.errors import MissingFileError
@@ -117,7 +118,13 @@ def load_visual_parts(
     staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=final_dir.parent))
     try:
         manifest = {}
-        for dae in dae_files:
+        progress = tqdm(
+            dae_files,
+            desc=f"Optimus: converting the Panda's meshes once (cache: {final_dir.parent})",
+            unit="mesh",
+            leave=False,
+        )
+        for dae in progress:
             parts = convert_dae(dae, staging, keep_fraction)
             manifest[dae.stem] = [
                 {"obj": p.obj_path.name, "rgba": list(p.rgba), "faces": p.num_faces} for p in parts
