@@ -37,9 +37,16 @@ def test_out_of_range_actions_are_clipped(env):
     assert np.array_equal(after_big["agent_pos"], after_clipped["agent_pos"])
 
 
-def test_lists_and_float64_are_accepted(env):
-    env.step([0.0] * 6 + [1.0])
-    env.step(np.zeros(7, np.float64))
+def test_lists_and_float64_are_accepted_and_act_as_float32(env):
+    start = env.unwrapped.get_sim_state()
+    command = [0.2, -0.1, 0.0, 0.0, 0.1, 0.0, 1.0]
+    results = []
+    for action in (command, np.array(command, np.float64), np.array(command, np.float32)):
+        env.reset(options={"sim_state": start})
+        results.append(env.step(action)[0]["agent_pos"])
+    assert np.array_equal(results[0], results[1])
+    assert np.allclose(results[1], results[2], atol=1e-6)
+    assert not np.allclose(results[2], env.reset(options={"sim_state": start})[0]["agent_pos"])
 
 
 def test_calls_before_reset_fail_clearly():

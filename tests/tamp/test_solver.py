@@ -12,6 +12,8 @@ from optimus_tamp.execution.expert import TampExpert
 from optimus_tamp.planner.results import FailureReason, PlanFailure, TampPlan
 from optimus_tamp.planner.solver import TampSolver
 
+from .conftest import run_expert_checking_contacts, static_contacts
+
 
 def _solve(env, world=None, budget_s=5.0, seed=0):
     return TampSolver(env.collision_world()).solve(world or env.oracle(), budget_s, seed)
@@ -126,3 +128,20 @@ def test_plans_are_collision_free_and_continuous(env_id):
     assert step.max() < 0.15  # no jumps between control steps (20 Hz)
     lower, upper = env.oracle().robot.joint_lower, env.oracle().robot.joint_upper
     assert np.all(positions >= lower - 1e-9) and np.all(positions <= upper + 1e-9)
+    # Executed, the plan never touches the fixed scene (MuJoCo's real contacts).
+    success, _, touched = run_expert_checking_contacts(
+        TampExpert(gym.make(env_id, obs_type="state")), seed=3
+    )
+    assert success and not touched, touched
+
+
+def test_the_executed_contact_check_sees_a_hand_driven_into_the_table():
+    """The check the collision-free tests rely on does report a real collision."""
+    env = gym.make("Optimus/Stack-v0", obs_type="state")
+    env.reset(seed=0)
+    touched = set()
+    for _ in range(30):
+        env.step(np.array([0.3, 0.4, -1.0, 0.0, 0.0, 0.0, -1.0], np.float32))
+        touched |= static_contacts(env.unwrapped)
+    assert "table" in touched
+    env.close()
