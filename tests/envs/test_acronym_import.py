@@ -21,6 +21,8 @@ from scipy.spatial.transform import Rotation
 from optimus_envs.objects.acronym import (
     ACRONYM_REQUIRED_KEYS,
     ACRONYM_TCP_OFFSET,
+    APPROACH_MODE_ATTR,
+    APPROACHES_KEY,
     GraspSet,
     acronym_from_tcp,
     read_acronym_h5,
@@ -312,6 +314,61 @@ def test_write_read_round_trip_is_exact(tmp_path):
         )
 
 
+def _random_poses(count: int, seed: int) -> np.ndarray:
+    poses = np.tile(np.eye(4), (count, 1, 1))
+    poses[:, :3, :3] = Rotation.random(count, random_state=seed).as_matrix()
+    poses[:, :3, 3] = np.random.default_rng(seed).uniform(-0.2, 0.2, (count, 3))
+    return poses
+
+
+def test_round_trip_keeps_approaches_and_the_approach_mode(tmp_path):
+    grasps = GraspSet(_random_poses(12, 5), np.ones(12), approach_mode="horizontal")
+    path = tmp_path / "Can_abcd_1.0.h5"
+    write_acronym_h5(path, grasps, "meshes/Can/abcd.obj", 1.0, 0.3, 0.5)
+    with h5py.File(path, "r") as f:
+        stored = f[APPROACHES_KEY][()]
+        assert stored.shape == (12, 3) and f[APPROACHES_KEY].dtype == np.float64
+        assert f.attrs[APPROACH_MODE_ATTR] == "horizontal"
+        # The hand's +z in ACRONYM's frame: the same direction as our TCP's.
+        np.testing.assert_allclose(stored, f["grasps/transforms"][:, :3, 2], atol=1e-15)
+    np.testing.assert_allclose(np.linalg.norm(stored, axis=1), 1.0, atol=1e-12)
+    read, _ = read_acronym_h5(path)
+    assert read.approach_mode == "horizontal"
+    np.testing.assert_allclose(read.approaches, grasps.approaches, atol=1e-12)
+    # Subsets and frame changes keep the mode; approaches turn with the frame.
+    assert read.successful().approach_mode == "horizontal"
+    yaw = np.eye(4)
+    yaw[:3, :3] = Rotation.from_euler("z", 0.7).as_matrix()
+    turned = read.transformed(yaw)
+    assert turned.approach_mode == "horizontal"
+    np.testing.assert_allclose(turned.approaches, read.approaches @ yaw[:3, :3].T, atol=1e-12)
+
+
+def test_files_without_approaches_still_load(tmp_path):
+    """Optimus files from before the approaches, and real ACRONYM files, have neither the
+    dataset nor the attribute: the approaches come from the transforms, the mode is "any"."""
+    grasps = GraspSet(_random_poses(6, 9), np.array([1.0, 0.0, 1.0, 1.0, 0.0, 1.0]))
+    path = tmp_path / "Mug_0123_0.01.h5"
+    write_acronym_h5(path, grasps, "meshes/Mug/0123.obj", 0.01, 0.2, 0.5)
+    with h5py.File(path, "a") as f:
+        del f[APPROACHES_KEY]
+        del f.attrs[APPROACH_MODE_ATTR]
+    read, _ = read_acronym_h5(path)
+    assert read.approach_mode == "any"
+    np.testing.assert_allclose(read.approaches, grasps.transforms[:, :3, 2], atol=1e-12)
+
+
+def test_an_unknown_approach_mode_is_rejected(tmp_path):
+    with pytest.raises(ValueError, match="approach_mode"):
+        GraspSet(np.eye(4)[None], np.ones(1), approach_mode="sideways")
+    path = tmp_path / "Mug_0123_0.01.h5"
+    write_acronym_h5(path, GraspSet(np.eye(4)[None], np.ones(1)), "meshes/Mug/0123.obj", 1, 1, 1)
+    with h5py.File(path, "a") as f:
+        f.attrs[APPROACH_MODE_ATTR] = "sideways"
+    with pytest.raises(ValueError, match=APPROACH_MODE_ATTR):
+        read_acronym_h5(path)
+
+
 def test_tcp_frame_matches_acronyms_gripper():
     tcp = tcp_from_acronym(np.eye(4))
     np.testing.assert_allclose(tcp[:3, 3], [0.0, 0.0, ACRONYM_TCP_OFFSET])
@@ -342,6 +399,9 @@ def _corrupt(path: Path, key: str, data=None) -> None:
         ("grasps/transforms", np.zeros((2, 3, 4))),
         ("grasps/qualities/flex/object_in_gripper", np.ones(5)),
         ("object/scale", np.ones(3)),
+        ("grasps/approaches", np.ones((2, 2))),
+        # Approaches that contradict the poses (here: sideways, the poses point along +z).
+        ("grasps/approaches", np.tile([1.0, 0.0, 0.0], (2, 1))),
     ],
 )
 def test_corrupt_file_names_the_key(tmp_path, key, data):

@@ -19,10 +19,25 @@ key                                                   shape     meaning
 ``gripper/type``                                      ()        ``"panda"``
 ====================================================  ========  =================================
 
+Optimus extensions, which ACRONYM's own tools ignore and which are optional when reading (real
+ACRONYM files and Optimus files written before them lack them):
+
+====================================================  ========  =================================
+``grasps/widths``                                     (N,)      finger opening at contact, m
+``grasps/approaches``                                 (N,3)     unit approach direction in the
+                                                                mesh frame (the hand's and the
+                                                                TCP's +z column), float64
+attribute ``approach_mode`` of the file (root)        str       how the grasps were sampled:
+                                                                ``"any"`` (any direction, as
+                                                                table-top sets) or
+                                                                ``"horizontal"`` (shelf sets)
+====================================================  ========  =================================
+
 Strings are written as HDF5 variable-length UTF-8 strings (h5py's default for ``str``); h5py 3
 reads them back as ``bytes``, which is why ACRONYM readers call ``.decode()`` on ``object/file``.
-Per-grasp finger widths are not part of ACRONYM; we keep them, when known, under
-:data:`WIDTHS_KEY`, which ACRONYM's own tools ignore.
+Without ``grasps/approaches`` the approaches come from the transforms; with it, they must agree
+with them (a file whose approaches contradict its poses is corrupt). Without ``approach_mode``
+a file reads as ``"any"``.
 
 In memory a :class:`GraspSet` holds *TCP* poses (MuJoCo body ``panda_hand_tcp``: +z is the
 approach direction, the fingers close along +-y); the conversion to and from ACRONYM's hand frame
@@ -68,6 +83,11 @@ TRANSFORMS_KEY = "grasps/transforms"
 QUALITY_GROUP = "grasps/qualities/flex"
 SUCCESS_KEY = f"{QUALITY_GROUP}/object_in_gripper"
 WIDTHS_KEY = "grasps/widths"  # Optimus extension, not in ACRONYM
+APPROACHES_KEY = "grasps/approaches"  # Optimus extension, not in ACRONYM
+APPROACH_MODE_ATTR = "approach_mode"  # Optimus extension: a root attribute
+APPROACH_ANY = "any"
+APPROACH_HORIZONTAL = "horizontal"
+APPROACH_MODES: tuple[str, ...] = (APPROACH_ANY, APPROACH_HORIZONTAL)
 GRIPPER_TYPE = "panda"
 
 # Keys every grasp file must have for us to use it (and that write_acronym_h5 always writes).
@@ -81,6 +101,8 @@ ACRONYM_REQUIRED_KEYS: tuple[str, ...] = (
     "gripper/type",
 )
 
+# How far a stored approach may be from its transform's +z column (float32 round trips).
+_APPROACH_ATOL = 1e-5
 # Orthonormality tolerance when validating stored rotations: loose enough for transforms that
 # went through float32 somewhere, tight enough to catch a transposed or garbage matrix.
 _ROTATION_ATOL = 1e-4
@@ -107,11 +129,15 @@ class GraspSet:
 
     ``success`` is ACRONYM's ``object_in_gripper`` quality (1.0 held through the shake, 0.0
     failed); ``widths``, when known, is the finger opening at contact in metres.
+    ``approach_mode`` says how the grasps were sampled: ``"any"`` (table-top sets, and every
+    ACRONYM file) or ``"horizontal"`` (shelf sets, see
+    :class:`~optimus_envs.objects.grasp_sampling.HorizontalApproach`).
     """
 
     transforms: np.ndarray
     success: np.ndarray
     widths: np.ndarray | None = None
+    approach_mode: str = APPROACH_ANY
 
     def __post_init__(self) -> None:
         transforms = np.asarray(self.transforms, np.float64)
@@ -130,6 +156,16 @@ class GraspSet:
             if widths.shape != (count,):
                 raise InvalidInputError(f"GraspSet widths must be ({count},), got {widths.shape}.")
             object.__setattr__(self, "widths", widths)
+        if self.approach_mode not in APPROACH_MODES:
+            raise InvalidInputError(
+                f"GraspSet approach_mode must be one of {APPROACH_MODES}, "
+                f"got {self.approach_mode!r}."
+            )
+
+    @property
+    def approaches(self) -> np.ndarray:
+        """(N, 3) unit approach directions in the set's frame: the TCP's +z column."""
+        return self.transforms[:, :3, 2].copy()
 
     def __len__(self) -> int:
         return int(self.transforms.shape[0])
@@ -138,11 +174,16 @@ class GraspSet:
         """Only the grasps that held the object in simulation."""
         keep = self.success >= 0.5
         widths = None if self.widths is None else self.widths[keep]
-        return GraspSet(self.transforms[keep], self.success[keep], widths)
+        return GraspSet(self.transforms[keep], self.success[keep], widths, self.approach_mode)
 
     def transformed(self, frame_T_object: np.ndarray) -> GraspSet:
         """The same grasps expressed in another frame, given that frame's pose of the object."""
-        return GraspSet(np.asarray(frame_T_object) @ self.transforms, self.success, self.widths)
+        return GraspSet(
+            np.asarray(frame_T_object) @ self.transforms,
+            self.success,
+            self.widths,
+            self.approach_mode,
+        )
 
 
 @dataclass(frozen=True)
@@ -169,7 +210,8 @@ def write_acronym_h5(
     """Write ``grasps`` (TCP poses in the scaled mesh frame) as an ACRONYM grasp file.
 
     ``extra_qualities`` adds per-grasp metrics next to ``object_in_gripper`` (ACRONYM's are
-    ``object_motion_during_{closing,shaking}_{linear,angular}``).
+    ``object_motion_during_{closing,shaking}_{linear,angular}``). The approaches and the set's
+    approach mode are written too (see the module docstring).
     """
     count = len(grasps)
     qualities = dict(extra_qualities or {})
@@ -185,6 +227,8 @@ def write_acronym_h5(
             f.create_dataset(f"{QUALITY_GROUP}/{name}", data=np.asarray(values, np.float64))
         if grasps.widths is not None:
             f.create_dataset(WIDTHS_KEY, data=grasps.widths)
+        f.create_dataset(APPROACHES_KEY, data=grasps.approaches)
+        f.attrs[APPROACH_MODE_ATTR] = grasps.approach_mode
         f.create_dataset("object/file", data=mesh_file, dtype=h5py.string_dtype())
         f.create_dataset("object/scale", data=np.float64(scale))
         f.create_dataset("object/mass", data=np.float64(mass))
@@ -230,6 +274,24 @@ def read_acronym_h5(path: str | Path) -> tuple[GraspSet, AcronymObjectInfo]:
                 raise InvalidInputError(
                     _schema_error(path, WIDTHS_KEY, f"has shape {widths.shape}")
                 )
+        if APPROACHES_KEY in f:
+            approaches = _read_array(f, path, APPROACHES_KEY)
+            if approaches.shape != (count, 3):
+                raise InvalidInputError(
+                    _schema_error(path, APPROACHES_KEY, f"has shape {approaches.shape}")
+                )
+            if not np.allclose(approaches, hand_poses[:, :3, 2], atol=_APPROACH_ATOL):
+                raise InvalidInputError(
+                    _schema_error(path, APPROACHES_KEY, "disagrees with the transforms' +z")
+                )
+        approach_mode = f.attrs.get(APPROACH_MODE_ATTR, APPROACH_ANY)
+        if isinstance(approach_mode, bytes | np.bytes_):
+            approach_mode = approach_mode.decode("utf-8")
+        if approach_mode not in APPROACH_MODES:
+            raise InvalidInputError(
+                f"{path}: attribute {APPROACH_MODE_ATTR!r} is {approach_mode!r}, not one of "
+                f"{APPROACH_MODES}; regenerate the file."
+            )
         gripper = _read_string(f, path, "gripper/type")
         if gripper.lower() not in ("panda", "franka"):
             raise InvalidInputError(
@@ -243,7 +305,7 @@ def read_acronym_h5(path: str | Path) -> tuple[GraspSet, AcronymObjectInfo]:
             friction=_read_positive(f, path, "object/friction"),
             density=_read_positive(f, path, "object/density") if "object/density" in f else None,
         )
-    return GraspSet(tcp_from_acronym(hand_poses), success, widths), info
+    return GraspSet(tcp_from_acronym(hand_poses), success, widths, str(approach_mode)), info
 
 
 def _schema_error(path: Path, key: str, problem: str) -> str:
