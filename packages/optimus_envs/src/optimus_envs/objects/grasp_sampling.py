@@ -8,6 +8,23 @@ apart, one finger inside the cup: exactly the rim grasp. Around each contact axi
 hand may approach from any direction perpendicular to it; we keep the one closest to
 straight down (what a table-top planner prefers) and a few random others.
 
+With :class:`HorizontalApproach` (``AntipodalSettings.horizontal``) the sampler yields shelf
+grasps instead: only contact pairs whose closing axis is within
+``max_closing_tilt_deg`` of horizontal (a finger cannot go under an object standing on a
+board), and for each the two horizontal approaches perpendicular to it, each tilted
+downward by a random angle in [0, ``max_tilt_deg``] (the hand enters a shelf level or
+pointing slightly down, never from above). The grasp must also fit between the boards
+(:func:`fits_between_boards`): every point of the open hand and wrist
+(:func:`~optimus_envs.objects.gripper_model.open_hand_points`) at least
+``support_clearance`` above the object's base (z = 0, the board it stands on) and
+``ceiling_margin`` below the board above it. With a level approach and a
+level closing axis the wrist's 43.9 mm half-thickness binds, so the TCP is at least
+10 + 43.9 = 53.9 mm above the base with the default clearance (and at most 280 - 40 - 43.9
+= 196 mm). Tilting the approach down raises the wrist behind the TCP: at 15 degrees the
+lowest point is a fingertip, 12.9 mm below the TCP, so the TCP may be down to 22.9 mm (and
+the top of the wrist, 83.4 mm above it, limits it to 157 mm). Low objects (a sponge, a
+magnet) get few or no shelf grasps: the hand is thicker than they are tall.
+
 Candidates are only geometric; :mod:`optimus_envs.objects.grasp_validation` decides which
 hold in MuJoCo.
 """
@@ -19,12 +36,31 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
+from optimus_envs.objects.acronym import APPROACH_ANY, APPROACH_HORIZONTAL
+from optimus_envs.objects.gripper_model import open_hand_points
+from optimus_envs.objects.shelf import SHELF_CLEARANCE
 from optimus_envs.robot.panda import FINGER_OPEN
 
 # The Panda's finger pads end 9.4 mm beyond the TCP along the approach and are 8.8 mm
 # wide either side of it (the fingertip collision boxes of the URDF's finger meshes).
 FINGERTIP_BEYOND_TCP = 0.0094
 PAD_HALF_WIDTH = 0.0088
+
+
+@dataclass(frozen=True)
+class HorizontalApproach:
+    """The shelf approach mode: sideways closing, level (or slightly downward) approaches.
+
+    Heights are relative to the object's base (z = 0 of its frame), where it stands.
+    """
+
+    max_closing_tilt_deg: float = 15.0  # closing axis from horizontal (the friction cone)
+    max_tilt_deg: float = 15.0  # approach below horizontal: 0 (level) to this
+    support_clearance: float = 0.01  # m from the open hand and wrist down to the support
+    ceiling_height: float = SHELF_CLEARANCE  # m, the underside of the board above
+    # m from the open hand and wrist up to that board: the validation's 3 cm lift inside
+    # the shelf plus 1 cm, so the hand can raise the object off its board before leaving.
+    ceiling_margin: float = 0.04
 
 
 @dataclass(frozen=True)
@@ -40,6 +76,13 @@ class AntipodalSettings:
     # the fingertips clear it by this much, if the pads still cover the contacts then.
     table_clearance: float = 0.002
     max_raise: float = 0.008
+    # None: today's approach mode ("any": the most top-down one and random others). Left
+    # out of the grasp cache key while None, so today's sets keep their key.
+    horizontal: HorizontalApproach | None = None
+
+    @property
+    def approach_mode(self) -> str:
+        return APPROACH_ANY if self.horizontal is None else APPROACH_HORIZONTAL
 
 
 @dataclass(frozen=True)
@@ -87,6 +130,36 @@ def _approaches(closing: np.ndarray, count: int, rng: np.random.Generator) -> li
     for angle in rng.uniform(0.0, 2 * np.pi, size=count):
         options.append(np.cos(angle) * first + np.sin(angle) * second)
     return options
+
+
+def _horizontal_approaches(
+    closing: np.ndarray, mode: HorizontalApproach, rng: np.random.Generator
+) -> list[np.ndarray]:
+    """Both horizontal approaches perpendicular to ``closing``, each tilted down at random.
+
+    Empty when ``closing`` is steeper than ``mode.max_closing_tilt_deg``.
+    """
+    if abs(closing[2]) > np.sin(np.deg2rad(mode.max_closing_tilt_deg)):
+        return []
+    level = np.cross(closing, [0.0, 0.0, 1.0])
+    level /= np.linalg.norm(level)
+    up = np.cross(level, closing)  # perpendicular to both, the most upward such direction
+    up *= np.sign(up[2])
+    options = []
+    tilts = rng.uniform(0.0, np.deg2rad(mode.max_tilt_deg), 2)
+    for side, tilt in zip((1.0, -1.0), tilts, strict=True):
+        # Perpendicular to closing by construction; its drop is sin(tilt) * up_z <= sin(tilt).
+        options.append(np.cos(tilt) * side * level - np.sin(tilt) * up)
+    return options
+
+
+def fits_between_boards(pose: np.ndarray, mode: HorizontalApproach) -> bool:
+    """Whether the open hand and wrist at ``pose`` clear the support and the board above."""
+    heights = open_hand_points(with_wrist=True) @ pose[2, :3] + pose[2, 3]
+    return bool(
+        heights.min() >= mode.support_clearance
+        and heights.max() <= mode.ceiling_height - mode.ceiling_margin
+    )
 
 
 def _clear_of_table(pose: np.ndarray, settings: AntipodalSettings) -> np.ndarray | None:
@@ -141,10 +214,17 @@ def sample_antipodal_grasps(
         if float(exit_normal @ direction) < np.cos(cone):
             continue
         centre = (points[ray] + location) / 2
-        for approach in _approaches(direction, settings.random_approaches, rng):
+        if settings.horizontal is None:
+            approaches = _approaches(direction, settings.random_approaches, rng)
+        else:
+            approaches = _horizontal_approaches(direction, settings.horizontal, rng)
+        for approach in approaches:
             depth = rng.uniform(*settings.depth_range)
             pose = _tcp_pose(centre + approach * depth, direction, approach)
-            pose = _clear_of_table(pose, settings)
+            if settings.horizontal is None:
+                pose = _clear_of_table(pose, settings)
+            elif not fits_between_boards(pose, settings.horizontal):
+                pose = None
             if pose is not None:
                 transforms.append(pose)
                 widths.append(width)
