@@ -443,7 +443,12 @@ def shapenet_library(dataset, tmp_path, monkeypatch):
     from optimus_envs.objects import library
 
     monkeypatch.setenv("OPTIMUS_CACHE_DIR", str(tmp_path / "cache"))
-    caches = (library.library_source, library.load_object, library.load_grasps)
+    caches = (
+        library.library_source,
+        library.load_object,
+        library.load_grasps,
+        library.load_shelf_grasps,
+    )
     for cache in caches:
         cache.cache_clear()
     yield library

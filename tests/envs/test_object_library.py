@@ -90,6 +90,18 @@ def test_grasp_files_match_the_acronym_schema() -> None:
     np.testing.assert_allclose(read.transforms, grasps.transforms, atol=1e-12)
     assert info.mass == pytest.approx(obj.asset.mass)
     assert len(grasps.successful()) >= 50
+    assert read.approach_mode == "any"
+    np.testing.assert_allclose(read.approaches, read.transforms[:, :3, 2], atol=1e-12)
+
+
+def test_todays_grasp_sets_keep_their_cache_key() -> None:
+    """The shelf options (None by default) stay out of the key, so every table-top set built
+    before them is still found in the cache and every task keeps its grasps. Change this
+    only together with GRASP_FILE_VERSION, when the table-top protocol itself changes."""
+    settings = GraspBuildSettings()
+    assert settings.antipodal.horizontal is None and settings.validation.shelf is None
+    assert settings.key() == "3ddc1c68"
+    assert not settings.is_shelf
 
 
 def test_grasps_from_the_file_hold_in_simulation() -> None:

@@ -6,6 +6,11 @@ cache, keyed by the mesh hash and the settings that produced it, so a rebuild ha
 when the mesh, CoACD's settings or the validation protocol change. ``optimus-objects
 build`` runs this for the whole library ahead of time, in parallel;
 :mod:`optimus_envs.objects.library` runs it on first use.
+
+Each object has two grasp sets, each its own file with its own key: the table-top set
+(:class:`GraspBuildSettings` defaults: approaches from any side, mostly from above) and the
+shelf set (:data:`SHELF_GRASP_SETTINGS`: horizontal approaches validated inside a shelf,
+named ``<object>-<mesh hash>-shelf-<key>.h5``).
 """
 
 from __future__ import annotations
@@ -28,12 +33,38 @@ from optimus_envs.objects.decomposition import (
     decompose,
     is_cached,
 )
-from optimus_envs.objects.grasp_sampling import AntipodalSettings, sample_antipodal_grasps
-from optimus_envs.objects.grasp_validation import GraspValidator, ValidationSettings
+from optimus_envs.objects.grasp_sampling import (
+    AntipodalSettings,
+    HorizontalApproach,
+    sample_antipodal_grasps,
+)
+from optimus_envs.objects.grasp_validation import (
+    GraspValidator,
+    ShelfValidation,
+    ValidationSettings,
+)
 from optimus_envs.robot.panda import GRIPPER_SQUEEZE_SETPOINT, PandaGains
 
 # 2: the table in the reachability check; 3: the object stands on the table while closing.
+# (The shelf options and the approaches written into the files did not change version 3's
+# table-top sets, whose keys and contents stay as they were.)
 GRASP_FILE_VERSION = 3
+# A sampling round can give no candidate at all (a shelf set of an object lower than the
+# hand is thick); after this many such rounds in a row the build stops with what it has.
+# Table-top sets never see one, so their candidate streams are unchanged.
+MAX_EMPTY_ROUNDS = 20
+
+
+def _without_unset(value: object) -> object:
+    """``asdict``'s payload with None-valued fields dropped, at any depth.
+
+    Optional protocol extensions (``AntipodalSettings.horizontal``,
+    ``ValidationSettings.shelf``) default to None; dropping them while unset keeps the keys of
+    every set built before they existed.
+    """
+    if isinstance(value, dict):
+        return {k: _without_unset(v) for k, v in value.items() if v is not None}
+    return value
 
 
 @dataclass(frozen=True)
@@ -50,12 +81,27 @@ class GraspBuildSettings:
     def key(self) -> str:
         # The gripper's physics is part of what a validation result means.
         payload = {
-            **asdict(self),
+            **_without_unset(asdict(self)),
             "gains": asdict(PandaGains()),
             "squeeze": GRIPPER_SQUEEZE_SETPOINT,
             "version": GRASP_FILE_VERSION,
         }
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:8]
+
+    @property
+    def is_shelf(self) -> bool:
+        return self.antipodal.horizontal is not None or self.validation.shelf is not None
+
+
+SHELF_GRASP_SETTINGS = GraspBuildSettings(
+    target_successes=32,
+    max_candidates=1500,
+    antipodal=AntipodalSettings(horizontal=HorizontalApproach()),
+    validation=ValidationSettings(shelf=ShelfValidation()),
+)
+"""Shelf grasps: horizontal approaches (:class:`HorizontalApproach`), validated under the
+board above (:class:`ShelfValidation`), 32 per object, out of at most 1500 candidates (an
+object the hand cannot hold in a shelf costs about a minute, not several)."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +115,7 @@ class ObjectBuildReport:
     validated: int
     seconds: float
     cached: bool
+    grasp_seconds: float = 0.0  # of ``seconds``, finding (or loading) the grasp set
 
 
 def library_dir() -> Path:
@@ -84,7 +131,8 @@ def _mesh_reference(asset: ObjectAsset) -> str:
 
 
 def _grasp_path(asset: ObjectAsset, settings: GraspBuildSettings) -> Path:
-    return library_dir() / "grasps" / f"{asset.name}-{asset.mesh_hash}-{settings.key()}.h5"
+    key = f"shelf-{settings.key()}" if settings.is_shelf else settings.key()
+    return library_dir() / "grasps" / f"{asset.name}-{asset.mesh_hash}-{key}.h5"
 
 
 def generate_grasps(
@@ -97,12 +145,17 @@ def generate_grasps(
     rng = np.random.default_rng([settings.seed, int(asset.mesh_hash, 16) % 2**32])
     validator = GraspValidator(asset, decomposition, settings.validation)
     transforms, success, widths = [], [], []
+    empty_rounds = 0
     while sum(success) < settings.target_successes and len(success) < settings.max_candidates:
         candidates = sample_antipodal_grasps(
             asset.mesh, settings.batch_points, rng, settings.antipodal
         )
         if len(candidates) == 0:
+            empty_rounds += 1
+            if empty_rounds >= MAX_EMPTY_ROUNDS:
+                break
             continue
+        empty_rounds = 0
         order = rng.permutation(len(candidates))
         room = settings.max_candidates - len(success)
         for index in order[:room]:
@@ -112,7 +165,10 @@ def generate_grasps(
             widths.append(width)
             if sum(success) >= settings.target_successes:
                 break
-    return GraspSet(np.array(transforms), np.array(success), np.array(widths))
+    mode = settings.antipodal.approach_mode
+    if not transforms:
+        return GraspSet(np.zeros((0, 4, 4)), np.zeros(0), np.zeros(0), mode)
+    return GraspSet(np.array(transforms), np.array(success), np.array(widths), mode)
 
 
 def revalidate_grasps(
@@ -191,7 +247,9 @@ def build_object(
     start = time.perf_counter()
     decomposition_cached = is_cached(asset.mesh, decomposition_settings)
     decomposition = decompose(asset.mesh, decomposition_settings)
+    grasp_start = time.perf_counter()
     grasps, _path, grasps_cached = build_grasps(asset, decomposition, grasp_settings, source_grasps)
+    grasp_seconds = time.perf_counter() - grasp_start
     return ObjectBuildReport(
         name=asset.name,
         category=asset.category,
@@ -200,4 +258,5 @@ def build_object(
         validated=len(grasps.successful()),
         seconds=time.perf_counter() - start,
         cached=decomposition_cached and grasps_cached,
+        grasp_seconds=grasp_seconds,
     )

@@ -3,7 +3,9 @@
 ``optimus-objects build [--set 72] [--workers 2]`` decomposes every object of the set with
 CoACD and finds and validates its grasps, in parallel, with a progress bar; objects already
 in the cache are loaded, not rebuilt. It ends with a per-category table of convex parts
-and validated grasps and writes the same as JSON and markdown next to the cache.
+and validated grasps and writes the same as JSON and markdown next to the cache. With
+``--shelf`` it builds the shelf grasp sets instead (horizontal approaches validated under a
+board; an object with none is reported, not an error, unless ``--min-grasps`` asks).
 ``optimus-objects list`` prints the sets and where the objects come from.
 """
 
@@ -21,26 +23,36 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from optimus_envs.objects.build import ObjectBuildReport, build_object, library_dir
+from optimus_envs.objects.build import (
+    SHELF_GRASP_SETTINGS,
+    ObjectBuildReport,
+    build_object,
+    library_dir,
+)
 from optimus_envs.objects.library import library_source, object_set
 
 
-def _build_one(name: str) -> ObjectBuildReport:
+def _build_one(name: str, shelf: bool = False) -> ObjectBuildReport:
     source = library_source()
+    if shelf:  # sampled on the mesh: dataset grasps were not made for a shelf
+        return build_object(source.assets[name], grasp_settings=SHELF_GRASP_SETTINGS)
     return build_object(source.assets[name], source_grasps=source.dataset_grasps.get(name))
 
 
-def build_library(names: tuple[str, ...], workers: int) -> list[ObjectBuildReport]:
-    """Build (or load) every named object; one process per worker."""
+def build_library(
+    names: tuple[str, ...], workers: int, shelf: bool = False
+) -> list[ObjectBuildReport]:
+    """Build (or load) every named object (its shelf grasps with ``shelf``); one process
+    per worker."""
     reports: list[ObjectBuildReport] = []
     progress = tqdm(total=len(names), desc="objects", unit="obj")
     if workers <= 1:
         for name in names:
-            reports.append(_build_one(name))
+            reports.append(_build_one(name, shelf))
             progress.update()
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(_build_one, name) for name in names]
+            futures = [pool.submit(_build_one, name, shelf) for name in names]
             for future in as_completed(futures):
                 reports.append(future.result())
                 progress.update()
@@ -78,27 +90,31 @@ def summary_table(reports: list[ObjectBuildReport]) -> str:
 def _build(args: argparse.Namespace) -> int:
     names = object_set(args.set)
     started = time.perf_counter()
-    reports = build_library(names, args.workers)
+    reports = build_library(names, args.workers, args.shelf)
     seconds = time.perf_counter() - started
     table = summary_table(reports)
     cached = sum(r.cached for r in reports)
-    print(f"\nLibrary: {library_source().description}, set {args.set}: {len(reports)} objects")
+    kind = "shelf grasps" if args.shelf else "objects"
+    print(f"\nLibrary: {library_source().description}, set {args.set}: {len(reports)} {kind}")
     print(f"{cached} loaded from the cache, {len(reports) - cached} built, in {seconds:.1f} s\n")
     print(table)
     out = Path(args.out) if args.out else library_dir()
     out.mkdir(parents=True, exist_ok=True)
     payload = {
         "set": args.set,
+        "shelf": args.shelf,
         "source": library_source().description,
         "workers": args.workers,
         "seconds": seconds,
         "objects": [asdict(r) for r in reports],
     }
-    (out / f"build_report_{args.set}.json").write_text(json.dumps(payload, indent=2))
-    (out / f"build_report_{args.set}.md").write_text(table + "\n")
-    too_few = [r.name for r in reports if r.validated < args.min_grasps]
+    stem = f"build_report_{'shelf_' if args.shelf else ''}{args.set}"
+    (out / f"{stem}.json").write_text(json.dumps(payload, indent=2))
+    (out / f"{stem}.md").write_text(table + "\n")
+    min_grasps = args.min_grasps if args.min_grasps is not None else (0 if args.shelf else 50)
+    too_few = [r.name for r in reports if r.validated < min_grasps]
     if too_few:
-        print(f"\nObjects with fewer than {args.min_grasps} validated grasps: {too_few}")
+        print(f"\nObjects with fewer than {min_grasps} validated grasps: {too_few}")
         return 1
     return 0
 
@@ -118,7 +134,13 @@ def main(argv: list[str] | None = None) -> int:
     build.add_argument("--set", default="72", choices=("1", "19", "72"))
     build.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     build.add_argument("--out", default=None, help="where to write the report (default: cache)")
-    build.add_argument("--min-grasps", type=int, default=50)
+    build.add_argument(
+        "--min-grasps",
+        type=int,
+        default=None,
+        help="fail if an object has fewer validated grasps (default: 50; 0 with --shelf)",
+    )
+    build.add_argument("--shelf", action="store_true", help="build the shelf grasp sets")
     build.set_defaults(run=_build)
     listing = commands.add_parser("list", help="print the named sets")
     listing.set_defaults(run=_list)

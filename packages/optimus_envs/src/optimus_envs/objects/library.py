@@ -2,7 +2,8 @@
 
 An object is usable in a scene once it has (1) a convex decomposition and (2) a grasp file
 in ACRONYM's layout whose grasps were validated in MuJoCo with the env's gripper. Both are
-built on first use by :mod:`optimus_envs.objects.build` and cached.
+built on first use by :mod:`optimus_envs.objects.build` and cached. Shelf tasks also need
+(3) a shelf grasp set (:func:`load_shelf_grasps`), built and cached the same way on first use.
 
 Objects come from the procedural catalog (the embedded default) or, when
 ``OPTIMUS_SHAPENET_DIR`` and ``OPTIMUS_ACRONYM_DIR`` are set, from real ShapeNet meshes with
@@ -18,7 +19,7 @@ from functools import cache, lru_cache, partial
 from optimus_envs.errors import AssetBuildError, UnknownNameError
 from optimus_envs.objects.acronym import GraspSet
 from optimus_envs.objects.asset import ObjectAsset
-from optimus_envs.objects.build import build_grasps
+from optimus_envs.objects.build import SHELF_GRASP_SETTINGS, build_grasps
 from optimus_envs.objects.catalog import OBJECT_SETS, build_catalog
 from optimus_envs.objects.decomposition import decompose
 from optimus_envs.objects.library_object import LibraryObject
@@ -79,7 +80,12 @@ def _asset(name: str) -> ObjectAsset:
 def load_object(name: str) -> LibraryObject:
     """One library object by name; its decomposition is built on first use and cached."""
     asset = _asset(name)
-    return LibraryObject(asset, decompose(asset.mesh), partial(load_grasps, name))
+    return LibraryObject(
+        asset,
+        decompose(asset.mesh),
+        partial(load_grasps, name),
+        partial(load_shelf_grasps, name),
+    )
 
 
 @cache
@@ -94,4 +100,19 @@ def load_grasps(name: str) -> GraspSet:
             f"{name} has no grasp that holds in simulation ({len(grasps)} tried, {path}); "
             "it cannot be used in a pick-and-place task."
         )
+    return grasps
+
+
+@cache
+def load_shelf_grasps(name: str) -> GraspSet:
+    """The shelf grasp set of a library object, built on first use and cached on disk.
+
+    Horizontal approaches validated under the board above (:data:`SHELF_GRASP_SETTINGS`),
+    every tested candidate with its outcome, like :func:`load_grasps`. Unlike it, an object
+    none of whose candidates held is no error: its ``successful()`` set is empty, and the
+    caller decides (a shelf task cannot use that object). Imported (ACRONYM) objects get
+    shelf grasps sampled on their mesh too: ACRONYM's grasps were not made for a shelf.
+    """
+    obj = load_object(name)
+    grasps, _path, _cached = build_grasps(obj.asset, obj.decomposition, SHELF_GRASP_SETTINGS)
     return grasps

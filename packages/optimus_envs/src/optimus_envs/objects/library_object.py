@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from optimus_envs.errors import InvalidInputError
 from optimus_envs.objects.acronym import GraspSet
 from optimus_envs.objects.asset import ObjectAsset
 from optimus_envs.objects.decomposition import ConvexDecomposition
@@ -20,12 +21,16 @@ class LibraryObject:
 
     Simulating needs only the mesh and its convex parts; the grasps (seconds of validation
     per object) are needed by planners, through the env's oracle. ``grasp_loader`` returns
-    them (the library's cached :func:`~optimus_envs.objects.library.load_grasps`).
+    them (the library's cached :func:`~optimus_envs.objects.library.load_grasps`);
+    ``shelf_grasp_loader`` returns the shelf set (horizontal approaches validated under a
+    board, :func:`~optimus_envs.objects.library.load_shelf_grasps`), None where the object
+    was made without one.
     """
 
     asset: ObjectAsset
     decomposition: ConvexDecomposition
     grasp_loader: Callable[[], GraspSet] = field(repr=False)
+    shelf_grasp_loader: Callable[[], GraspSet] | None = field(default=None, repr=False)
 
     @property
     def name(self) -> str:
@@ -39,3 +44,18 @@ class LibraryObject:
     @property
     def validated_grasps(self) -> GraspSet:
         return self.grasps.successful()
+
+    @property
+    def shelf_grasps(self) -> GraspSet:
+        """Every tested shelf candidate, with ``success`` 1 (held) or 0; possibly none held."""
+        if self.shelf_grasp_loader is None:
+            raise InvalidInputError(
+                f"{self.name} was made without a shelf grasp loader; load it with "
+                "optimus_envs.objects.library.load_object to get its shelf grasps."
+            )
+        return self.shelf_grasp_loader()
+
+    @property
+    def validated_shelf_grasps(self) -> GraspSet:
+        """The shelf grasps that held; empty for an object the hand cannot take off a shelf."""
+        return self.shelf_grasps.successful()
