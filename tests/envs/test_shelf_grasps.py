@@ -15,7 +15,12 @@ import pytest
 
 from optimus_envs.objects.acronym import APPROACH_MODE_ATTR, APPROACHES_KEY
 from optimus_envs.objects.build import SHELF_GRASP_SETTINGS, GraspBuildSettings, build_grasps
-from optimus_envs.objects.catalog import catalog_object
+from optimus_envs.objects.catalog import (
+    OBJECT_SETS,
+    SHELF_MIN_GRASPS,
+    SHELF_OBJECT_SETS,
+    catalog_object,
+)
 from optimus_envs.objects.grasp_sampling import (
     AntipodalSettings,
     HorizontalApproach,
@@ -33,6 +38,7 @@ from optimus_envs.objects.shelf import SHELF_CLEARANCE
 
 CAN = "can_00"  # convex (one hull), 65 mm across, 135 mm tall: quick to validate
 MODE = SHELF_GRASP_SETTINGS.antipodal.horizontal
+SHELF = SHELF_GRASP_SETTINGS.validation.shelf
 
 
 def _tcp(position, closing, approach) -> np.ndarray:
@@ -136,3 +142,32 @@ def test_an_object_too_low_for_the_hand_has_an_empty_shelf_set() -> None:
     assert len(magnet.validated_shelf_grasps) == 0
     assert magnet.shelf_grasps.approach_mode == "horizontal"
     assert len(magnet.validated_grasps) > 0  # from above, on a table, it is graspable
+
+
+def test_the_shelf_sets_are_nested_and_span_the_categories_that_have_shelf_grasps() -> None:
+    one, nineteen, every = (set(SHELF_OBJECT_SETS[k]) for k in ("1", "19", "72"))
+    assert one < nineteen < every <= set(OBJECT_SETS["72"])
+    assert len(nineteen) == 19
+    categories = {name.rsplit("_", 1)[0] for name in every}
+    assert categories == {name.rsplit("_", 1)[0] for name in nineteen}
+    assert not categories & {"bowl", "cooking_pot", "magnet"}
+
+
+@pytest.mark.parametrize("name", SHELF_OBJECT_SETS["19"])
+def test_every_shelf_task_object_has_shelf_grasps_that_clear_the_board_above(name: str) -> None:
+    """Read from the cache after ``benchmarks/object_library.py --shelf`` (or built here, up
+    to about a minute per object on a cold cache). Geometric check, independent of the
+    sampler's: the open hand and wrist at the grasp, 5 and 10 cm back along the approach and
+    after the 3 cm lift stay above the support and below the board above."""
+    held = load_shelf_grasps(name).successful()
+    assert len(held) >= SHELF_MIN_GRASPS  # so, non-empty: what a Shelf task relies on
+    points = open_hand_points(with_wrist=True)
+    for pose in held.transforms:
+        approach = pose[:3, 2]
+        heights = points @ pose[2, :3] + pose[2, 3]
+        for back in SHELF_GRASP_SETTINGS.validation.approach_offsets:
+            raised = heights - approach[2] * back
+            assert raised.max() < SHELF_CLEARANCE
+        assert heights.min() > 0.0
+        assert heights.max() + SHELF.lift_height < SHELF_CLEARANCE
+        assert approach[2] <= 1e-9  # never from above

@@ -14,7 +14,9 @@ real object's mass over its enclosed volume (a full can: about 850 kg/m^3), not 
 its shell. Hollow vessels (mugs, bowls, vases) do have modelled walls and use real densities.
 
 Tasks and training regimes refer to objects by name through :data:`OBJECT_SETS` (nested sets of
-1, 19 and 72 objects) and :data:`TASK_OBJECTS` (the fixed object each task role uses).
+1, 19 and 72 objects) and :data:`TASK_OBJECTS` (the fixed object each task role uses). Shelf
+tasks draw from :data:`SHELF_OBJECT_SETS` instead: the objects that can be taken off a shelf
+from the side (49 of the 72).
 """
 
 from __future__ import annotations
@@ -232,3 +234,75 @@ TASK_OBJECTS: dict[str, str] = {
     "cereal_box": "cereal_box_00",
     "bread": "bread_00",
 }
+
+# Shelf tasks need objects the hand can take off a shelf from the side. The survey
+# (benchmarks/object_library.py --shelf, results in benchmarks/results/object_library_shelf.md)
+# validated shelf grasps for all 72 objects, 32 wanted per object out of at most 1500
+# candidates. These 23 have fewer than SHELF_MIN_GRASPS, for reasons of shape: bowls and
+# cooking pots are wider than the hand opens (74 mm) and can only be pinched by the rim,
+# which takes a finger inside, from above; magnets (12 mm) and sponge_03 (26 mm) are lower
+# than the hand and wrist are thick, so no candidate fits between the boards; most mugs,
+# pitchers and baskets are too wide for their bodies and offer only their handles sideways
+# (the handle grasps that held pinch 9 to 15 mm), which mostly turn in the hand. bread_01
+# held 3 of 1500. Re-run the survey and update this list when the catalog, the shelf
+# geometry or the grasp protocol changes (test_shelf_grasps.py checks the 19-object set).
+SHELF_MIN_GRASPS = 8
+_NO_SHELF_GRASPS = frozenset(
+    {
+        *(_object_name("bowl", i) for i in range(OBJECTS_PER_CATEGORY)),
+        *(_object_name("cooking_pot", i) for i in range(OBJECTS_PER_CATEGORY)),
+        *(_object_name("magnet", i) for i in range(OBJECTS_PER_CATEGORY)),
+        "basket_00",  # 5 held
+        "basket_02",  # 6
+        "basket_03",  # 6
+        "bread_01",  # 3
+        "mug_00",  # 1
+        "mug_01",  # 4
+        "mug_03",  # 3
+        "pitcher_01",  # 0
+        "pitcher_02",  # 3
+        "pitcher_03",  # 1
+        "sponge_03",  # 0: 26 mm tall
+    }
+)
+_SHELF_NAMES = tuple(name for name in _ALL_NAMES if name not in _NO_SHELF_GRASPS)
+
+
+def _first_with_shelf_grasps(category: str, skip: tuple[str, ...] = ()) -> str | None:
+    names = (_object_name(category, index) for index in range(OBJECTS_PER_CATEGORY))
+    return next((n for n in names if n in _SHELF_NAMES and n not in skip), None)
+
+
+def _shelf_nineteen() -> tuple[str, ...]:
+    firsts = [_first_with_shelf_grasps(category) for category in CATEGORIES]
+    chosen = [name for name in firsts if name is not None]
+    for category in CATEGORIES:  # second objects, in catalog order, until there are 19
+        if len(chosen) == 19:
+            break
+        second = _first_with_shelf_grasps(category, skip=tuple(chosen))
+        if second is not None:
+            chosen.append(second)
+    return tuple(sorted(chosen))
+
+
+SHELF_OBJECT_SETS: dict[str, tuple[str, ...]] = {
+    "1": ("can_00",),
+    "19": _shelf_nineteen(),
+    "72": _SHELF_NAMES,
+}
+"""Nested object sets for the Shelf tasks, 1 ⊂ 19 ⊂ "72", of objects with at least
+:data:`SHELF_MIN_GRASPS` (8) validated shelf grasps (horizontal approaches under the board
+above; :func:`~optimus_envs.objects.library.load_shelf_grasps`).
+
+- ``"1"``: ``can_00``, the soda can: the typical thing on a shelf, convex (one hull, so it
+  simulates fast), 65 mm across (the hand opens to 74 mm), and graspable sideways at any
+  height from 36 to 126 mm; 32 of 32 held out of 105 candidates.
+- ``"19"``: as :data:`OBJECT_SETS`'s: the first object of every category that has one with
+  shelf grasps (15 of the 18 categories: none of the bowls, cooking pots and magnets has),
+  then the second such object of the first categories in catalog order (cup, vase, bottle,
+  can) to make 19.
+- ``"72"``: every qualifying catalog object, 49 of the 72 (the name keeps the training
+  regime's; see :data:`_NO_SHELF_GRASPS` for the 23 left out and why). A Shelf task trained
+  on "72" thus sees 49 objects from 15 categories; extending the catalog with shelf-friendly
+  objects is the lead's call.
+"""
