@@ -100,8 +100,9 @@ SHELF_GRASP_SETTINGS = GraspBuildSettings(
     validation=ValidationSettings(shelf=ShelfValidation()),
 )
 """Shelf grasps: horizontal approaches (:class:`HorizontalApproach`), validated under the
-board above (:class:`ShelfValidation`), 32 per object, out of at most 1500 candidates (an
-object the hand cannot hold in a shelf costs about a minute, not several)."""
+board above (:class:`ShelfValidation`), 32 per object, out of at most 1500 candidates: in the
+survey of the catalog an object that reached no 32 stopped there after 2 to 50 s, and one
+that did needed 59 to 1267 candidates."""
 
 
 @dataclass(frozen=True)
