@@ -43,6 +43,11 @@ TARGETS = {  # issue targets: success rate, median plan time (s)
     "PickPlaceTwo": (0.85, None),
     "PickPlaceFour": (0.80, None),
     "PickPlaceBins": (0.80, None),
+    # The paper's TAMP: 58% on Shelf-1 (joint space), 44% (task space).
+    "ShelfPick-1": (0.90, 2.0),
+    "ShelfPick-19": (0.90, None),
+    "ShelfPick-72": (0.90, None),
+    "ShelfReceptacle": (0.90, None),
 }
 
 _EXPERT = None

@@ -174,13 +174,15 @@ def test_an_object_resting_on_the_middle_rung_succeeds():
 def test_an_object_wedged_against_the_rung_above_fails():
     """No part of the object may rest on another rung: here it touches the one above."""
     height = float(optimus_envs.objects.library.load_object("can_00").asset.mesh.extents[2])
-    spacing = height - 0.0005 + shelf.SHELF.board_thickness  # 0.5 mm too low for the can
-    tight = ShelfSpec(
-        shelf.SHELF_FRONT_X,
-        0.0,
-        shelf.SHELF.base_z,
-        height=3 * spacing + shelf.SHELF.board_thickness,
-    )
+
+    class TightShelf(ShelfSpec):
+        """Rungs 0.5 mm closer than the can is tall (no task draws such a shelf)."""
+
+        @property
+        def spacing(self) -> float:
+            return height - 0.0005 + self.board_thickness
+
+    tight = TightShelf(shelf.SHELF_FRONT_X, 0.0, shelf.SHELF.base_z)
     env = OptimusEnv(shelf.ShelfPickTask("1", shelf=tight), obs_type="state")
     try:
         env.reset(seed=0)
@@ -189,3 +191,17 @@ def test_an_object_wedged_against_the_rung_above_fails():
         assert not env.is_success()
     finally:
         env.close()
+
+
+def test_every_drawn_shelf_leaves_the_clearance_its_grasps_were_validated_for():
+    from optimus_envs.objects.shelf import SHELF_CLEARANCE, SHELF_DEPTH
+
+    task = shelf.ShelfReceptacleTask()
+    rng = np.random.default_rng(1)
+    draws = [task.sample_scene_parameters(rng, split) for split in ["train"] * 200 + ["eval"] * 20]
+    for sizes in draws:
+        spec = task.shelf_for(sizes)
+        assert spec.clearance >= SHELF_CLEARANCE - 1e-12, sizes
+        assert spec.rung_top_z(2) < spec.base_z + spec.height, sizes  # the top rung fits
+        assert spec.depth >= SHELF_DEPTH - 1e-12
+    assert shelf.SHELF.clearance >= SHELF_CLEARANCE

@@ -71,8 +71,9 @@ class ShelfPickEnv(OptimusEnv):
 
     ## Starting State
     The arm at home with the gripper open. The object stands upright on the bottom rung at
-    a uniform position that keeps its footprint 1 cm inside the rung's edges, with a
-    uniform yaw, and settles for 0.1 s. Deterministic given the reset seed.
+    a uniform position and yaw, its footprint 1 cm inside the rung's edges and its centre
+    at least 0.113 m from the side walls (a hand from the front spans 0.103 m either side
+    of it), and settles for 0.1 s. Deterministic given the reset seed.
 """ + _SHARED_SECTIONS.replace("{receptacle}", "")
 
     def __init__(self, object_set: str = "1", **kwargs: Any) -> None:

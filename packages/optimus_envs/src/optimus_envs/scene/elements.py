@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from optimus_envs.errors import InvalidInputError
+from optimus_envs.objects.shelf import SHELF_CLEARANCE
 
 if TYPE_CHECKING:
     from optimus_envs.objects.asset import ObjectAsset
@@ -163,8 +164,10 @@ class ShelfSpec:
     ``front_x`` is the x of the open front, ``width`` and ``depth`` the rungs' inner size
     (along y and x) and ``height`` the walls' height above ``base_z`` (the table top).
     The rungs divide the height evenly: the bottom one lies on the table, and each rung
-    is ``height / 3`` above the one below (a 1 m shelf leaves 0.31 m between rungs,
-    where a hand from above cannot enter).
+    is about ``height / 3`` above the one below (a 1 m shelf leaves 0.31 m between
+    rungs, where a hand from above cannot enter), but never closer than the clearance
+    the shelf grasps were validated for (:data:`~optimus_envs.objects.shelf.
+    SHELF_CLEARANCE`): a shorter shelf keeps that spacing and more room above its top rung.
     """
 
     front_x: float
@@ -184,7 +187,8 @@ class ShelfSpec:
     @property
     def spacing(self) -> float:
         """Height from one rung's top face to the next one's."""
-        return (self.height - self.board_thickness) / len(RUNG_NAMES)
+        even = (self.height - self.board_thickness) / len(RUNG_NAMES)
+        return max(even, SHELF_CLEARANCE + self.board_thickness)
 
     @property
     def clearance(self) -> float:

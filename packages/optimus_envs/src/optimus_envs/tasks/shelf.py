@@ -31,9 +31,12 @@ OBJECT_SLOT = "object"
 SHELF_FRONT_X = 0.55
 # Objects start this far above the rung and settle during the env's reset.
 DROP_CLEARANCE = 0.002
-# An object's footprint keeps this far from the walls and the rung's edges, so the hand
-# can reach around it.
+# An object's footprint keeps this far from the rung's edges.
 EDGE_MARGIN = 0.01
+# A hand entering from the front closes its fingers sideways, and its palm reaches this
+# far either side of the object's centre (the Panda hand is 0.206 m along its finger
+# axis): an object closer to a side wall than this, plus the margin, cannot be grasped.
+HAND_HALF_LENGTH = 0.103
 SHELF = ShelfSpec(front_x=SHELF_FRONT_X, center_y=0.0, base_z=TABLE_TOP_Z)
 
 
@@ -45,10 +48,12 @@ def footprint_radius(spec: MeshObjectSpec) -> float:
 def uniform_on_rung(
     rng: np.random.Generator, rung: FixedBoxSpec, radius: float
 ) -> tuple[float, float]:
-    """A uniform position whose footprint disc (plus a margin) stays on ``rung``."""
+    """A uniform position on ``rung`` that a hand from the front can reach: the object's
+    footprint disc stays ``EDGE_MARGIN`` inside the rung, and its centre far enough from
+    the side walls for the hand's palm (``HAND_HALF_LENGTH``)."""
     (cx, cy, _), (hx, hy, _) = rung.center, rung.half_extents
     room_x = max(hx - radius - EDGE_MARGIN, 0.0)
-    room_y = max(hy - radius - EDGE_MARGIN, 0.0)
+    room_y = max(hy - max(radius, HAND_HALF_LENGTH) - EDGE_MARGIN, 0.0)
     return float(cx + rng.uniform(-room_x, room_x)), float(cy + rng.uniform(-room_y, room_y))
 
 

@@ -9,6 +9,7 @@ allowed (it is between them).
 from __future__ import annotations
 
 from collections.abc import Iterable
+from functools import lru_cache
 from itertools import pairwise
 
 import numpy as np
@@ -91,9 +92,32 @@ class CollisionChecker:
     def segment_valid(
         self, q_a: np.ndarray, q_b: np.ndarray, resolution: float = DENSE_RESOLUTION
     ) -> bool:
-        """Dense check of the straight joint-space segment, ``resolution`` rad apart."""
+        """Dense check of the straight joint-space segment, ``resolution`` rad apart.
+
+        The same samples as an end-to-end sweep, visited coarse to fine (the ends, the
+        middle, the quarters, ...): a colliding segment usually fails within a few
+        queries instead of after half of them, and a free one costs the same.
+        """
         steps = max(1, int(np.ceil(np.abs(q_b - q_a).max() / resolution)))
-        return all(self.valid(q_a + (q_b - q_a) * (i / steps)) for i in range(steps + 1))
+        return all(self.valid(q_a + (q_b - q_a) * (i / steps)) for i in _coarse_to_fine(steps))
 
     def path_valid(self, path: list[np.ndarray], resolution: float = DENSE_RESOLUTION) -> bool:
         return all(self.segment_valid(a, b, resolution) for a, b in pairwise(path))
+
+
+@lru_cache(maxsize=512)
+def _coarse_to_fine(steps: int) -> tuple[int, ...]:
+    """``0..steps``, each once, in van der Corput order: ends first, then bisections."""
+    order = [0, steps]
+    seen = {0, steps}
+    stride = steps
+    while stride > 1:
+        half = stride // 2 if stride % 2 == 0 else (stride + 1) // 2
+        for start in range(0, steps, stride):
+            middle = min(start + half, steps)
+            if middle not in seen:
+                seen.add(middle)
+                order.append(middle)
+        stride = half
+    order += [i for i in range(steps + 1) if i not in seen]
+    return tuple(order)

@@ -19,6 +19,7 @@ from optimus_tamp.geometry.transforms import rotation_angle
 
 MAX_OPENING = 0.08  # m between the Panda's fingers
 FINGER_CLEARANCE = 0.01  # m of opening kept free around the object
+HALF_TURN_ABOUT_APPROACH = np.diag([-1.0, -1.0, 1.0, 1.0])  # TCP x, y flipped; z kept
 
 
 @dataclass(frozen=True)
@@ -77,12 +78,16 @@ def side_grasps(geometry: ObjectGeometry) -> list[Grasp]:
     ranking keeps the horizontal ones for the box's pose)."""
     if isinstance(geometry, BoxGeometry):
         return box_grasps(geometry.half_extents)
-    return [
-        Grasp(f"{geometry.library_name}_shelf_grasp{i}", transform.copy(), float(width))
-        for i, (transform, width) in enumerate(
-            zip(geometry.shelf_grasps, geometry.shelf_grasp_widths, strict=True)
-        )
-    ]
+    grasps = []
+    for i, (transform, width) in enumerate(
+        zip(geometry.shelf_grasps, geometry.shelf_grasp_widths, strict=True)
+    ):
+        name = f"{geometry.library_name}_shelf_grasp{i}"
+        grasps.append(Grasp(name, transform.copy(), float(width)))
+        # The hand is symmetric under a half turn about its approach axis: the same
+        # contacts, with the wrist on the other side, which may clear the rung above.
+        grasps.append(Grasp(f"{name}_turned", transform @ HALF_TURN_ABOUT_APPROACH, float(width)))
+    return grasps
 
 
 def object_grasps(geometry: ObjectGeometry) -> list[Grasp]:

@@ -64,13 +64,20 @@ def shortcut(
     resolution: float = DENSE_RESOLUTION,
 ) -> list[np.ndarray]:
     path = [p.copy() for p in path]
+    # A short path offers few pairs, and the random draws repeat them: each distinct
+    # segment is checked once (a dense check of a long segment is a thousand collision
+    # queries), which returns the same path, faster.
+    verdicts: dict[tuple[bytes, bytes], bool] = {}
     for _ in range(iterations):
         if len(path) <= 2:
             break
         i, j = sorted(rng.choice(len(path), size=2, replace=False))
         if j - i < 2:
             continue
-        if checker.segment_valid(path[i], path[j], resolution):
+        key = (path[i].tobytes(), path[j].tobytes())
+        if key not in verdicts:
+            verdicts[key] = checker.segment_valid(path[i], path[j], resolution)
+        if verdicts[key]:
             path = path[: i + 1] + path[j:]
     return path
 

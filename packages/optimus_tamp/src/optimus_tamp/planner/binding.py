@@ -17,6 +17,7 @@ A failed binding reports two kinds of knowledge for the next search:
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -212,7 +213,7 @@ class SkeletonBinder:
                 return None
             tried += 1
             result.candidates_tried += 1
-            motion = self._motion(state, candidate.approach_path[0], budget.deadline)
+            motion = self._motion(state, candidate.approach_path[0], budget.deadline, side)
             if motion is None:
                 if budget.out_of_time:  # the deadline, not the stream, cut the search
                     result.reason = result.reason or "binding budget ran out"
@@ -294,11 +295,14 @@ class SkeletonBinder:
         return following
 
     def _motion(
-        self, state: SceneState, goal: np.ndarray, deadline: float
+        self, state: SceneState, goal: np.ndarray, deadline: float, side: bool = False
     ) -> list[np.ndarray] | None:
         world = self.scene.configure(state)
         checker = CollisionChecker(world, state.held[0] if state.held else None)
         seed = int(self.rng.integers(1, 2**31 - 1))
+        motion = self.config.motion
+        if side:
+            motion = dataclasses.replace(motion, simplify=self.config.binding.side_simplify)
         result = plan_motion(
             checker,
             state.conf,
@@ -306,7 +310,7 @@ class SkeletonBinder:
             self.scene.lower,
             self.scene.upper,
             seed,
-            self.config.motion,
+            motion,
             deadline=deadline,
         )
         if result.path is None:
@@ -373,8 +377,8 @@ class SkeletonBinder:
                 self.scene.kinematics.base[:3, 3],
                 self.config.binding.side_max_tilt_deg,
             )
-        else:
-            ranked = rank_grasps(self._grasp_sets[step.obj], pose, reference)
+            return ranked[: self.config.binding.max_side_grasp_candidates]
+        ranked = rank_grasps(self._grasp_sets[step.obj], pose, reference)
         return ranked[: self.config.binding.max_grasp_candidates]
 
     def _approach(
@@ -406,7 +410,8 @@ class SkeletonBinder:
         lifted[2, 3] += binding.side_lift
         outside = lifted.copy()
         outside[:2, 3] -= direction * (back + binding.side_exit_margin)
-        start = kinematics.ik(outside, self.ik_seed, self.config.ik, self.rng)
+        ik = dataclasses.replace(self.config.ik, max_restarts=binding.side_ik_restarts)
+        start = kinematics.ik(outside, self.ik_seed, ik, self.rng)
         if start is None:
             return None
         inward = kinematics.straight_line(start, lifted, binding.straight_line_step, self.config.ik)

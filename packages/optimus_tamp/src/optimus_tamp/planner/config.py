@@ -20,6 +20,15 @@ class BindingConfig:
     side_exit_margin: float = 0.04
     # A grasp counts as horizontal within this angle of the horizontal plane (deg).
     side_max_tilt_deg: float = 25.0
+    # Side grasps tried per pick, and IK restarts for their first pose: reaching low and
+    # level into a shelf is a small corner of the arm's workspace, and the seed (home)
+    # is far from it.
+    max_side_grasp_candidates: int = 16
+    side_ik_restarts: int = 10
+    # Motions into a side approach skip OMPL's simplifier: past a shelf's boards one of
+    # its passes ran 8,000-13,000 collision checks (it checks its budget only between
+    # passes), most of a binding's time, and our own shortcutting follows anyway.
+    side_simplify: bool = False
     max_grasp_candidates: int = 8
     max_placement_candidates: int = 8
     straight_line_step: float = 0.01  # m between approach IK waypoints
