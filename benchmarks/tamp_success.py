@@ -53,7 +53,7 @@ TARGETS = {  # issue targets: success rate, median plan time (s)
 _EXPERT = None
 
 
-def _initialise(env_id: str, budget: float) -> None:
+def _initialise(env_id: str, budget: float, control_mode: str) -> None:
     global _EXPERT
     import gymnasium as gym
 
@@ -61,7 +61,8 @@ def _initialise(env_id: str, budget: float) -> None:
     from optimus_tamp.execution.expert import TampExpert
     from optimus_tamp.planner.config import SolverConfig
 
-    _EXPERT = TampExpert(gym.make(env_id, obs_type="state"), SolverConfig(budget_s=budget))
+    env = gym.make(env_id, obs_type="state", control_mode=control_mode)
+    _EXPERT = TampExpert(env, SolverConfig(budget_s=budget))
 
 
 def _episode(seed: int) -> dict:
@@ -91,22 +92,32 @@ def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def run_episodes(env_id: str, seeds: list[int], workers: int, budget: float) -> list[dict]:
+def run_episodes(
+    env_id: str, seeds: list[int], workers: int, budget: float, control_mode: str
+) -> list[dict]:
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(
-        workers, context, initializer=_initialise, initargs=(env_id, budget)
+        workers, context, initializer=_initialise, initargs=(env_id, budget, control_mode)
     ) as pool:
         return list(tqdm(pool.map(_episode, seeds), total=len(seeds), desc=env_id, unit="episode"))
 
 
-def run_datagen(env_id: str, demos: int, workers: int) -> dict:
+def run_datagen(env_id: str, demos: int, workers: int, control_mode: str) -> dict:
+    import optimus_envs
     from optimus_tamp.datagen.config import DatagenConfig
     from optimus_tamp.datagen.generate import generate
 
+    probe = optimus_envs.make(env_id)
+    cameras = len(probe.unwrapped.camera_names)  # the task's default cameras, as datagen's
+    probe.close()
     scratch = Path(tempfile.mkdtemp(prefix="optimus-datagen-bench-"))
     try:
         config = DatagenConfig(
-            env_id=env_id, num_demos=demos, out=scratch / "dataset", workers=workers
+            env_id=env_id,
+            num_demos=demos,
+            out=scratch / "dataset",
+            workers=workers,
+            control_mode=control_mode,
         )
         summary = generate(config)
         return {
@@ -115,7 +126,7 @@ def run_datagen(env_id: str, demos: int, workers: int) -> dict:
             "wall_time_s": summary.wall_time_s,
             "demos_per_hour": summary.demos_per_hour,
             "workers": workers,
-            "cameras": 2,
+            "cameras": cameras,
             "image_size": 84,
         }
     finally:
@@ -151,7 +162,7 @@ def summarise(env_id: str, episodes: list[dict]) -> dict:
 
 def to_markdown(report: dict) -> str:
     lines = [
-        f"# TAMP expert on {report['env_id']}",
+        f"# TAMP expert on {report['env_id']} ({report.get('control_mode', 'ee_delta_pose')})",
         "",
         "| metric | value | target |",
         "|---|---|---|",
@@ -178,7 +189,8 @@ def to_markdown(report: dict) -> str:
     if "datagen" in report:
         d = report["datagen"]
         lines.append(
-            f"| datagen ({d['kept']} kept, {d['workers']} workers, 2 x 84x84 cameras) | "
+            f"| datagen ({d['kept']} kept, {d['workers']} workers, {d.get('cameras', 2)} x "
+            "84x84 cameras) | "
             f"{d['demos_per_hour']:.0f} demos/h ({d['wall_time_s'] / 60:.1f} min) | "
             + ("1000 in < 1 h" if task == "Stack" else "")
             + " |"
@@ -220,14 +232,27 @@ def main() -> int:
         default=5.0,
         help="planning budget (s) up to two objects; each further object adds 2.5 s",
     )
+    parser.add_argument(
+        "--control-mode",
+        default="ee_delta_pose",
+        choices=("ee_delta_pose", "joint_delta_position"),
+        help="the env's action space the expert acts in (reports for joint control get a "
+        "_joint suffix)",
+    )
     parser.add_argument("--datagen-demos", type=int, default=0)
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     task = args.env.split("/")[-1].removesuffix("-v0")
     args.out.mkdir(parents=True, exist_ok=True)
-    stem = args.out / f"tamp_success_{task}"
-    report: dict = {"env_id": args.env, "workers": args.workers, "budget_s": args.budget}
+    suffix = "_joint" if args.control_mode == "joint_delta_position" else ""
+    stem = args.out / f"tamp_success_{task}{suffix}"
+    report: dict = {
+        "env_id": args.env,
+        "workers": args.workers,
+        "budget_s": args.budget,
+        "control_mode": args.control_mode,
+    }
     report["budget_per_object_s"] = SolverConfig().budget_per_object_s
     if (stem.with_suffix(".json")).exists():
         report |= {
@@ -238,13 +263,15 @@ def main() -> int:
     if args.episodes:
         seeds = list(range(args.seed_start, args.seed_start + args.episodes))
         started = time.perf_counter()
-        episodes = run_episodes(args.env, seeds, args.workers, args.budget)
+        episodes = run_episodes(args.env, seeds, args.workers, args.budget, args.control_mode)
         report |= summarise(args.env, episodes)
         report["seed_start"] = args.seed_start
         report["wall_time_s"] = time.perf_counter() - started
         plot(report, episodes, stem.with_suffix(".png"))
     if args.datagen_demos:
-        report["datagen"] = run_datagen(args.env, args.datagen_demos, args.workers)
+        report["datagen"] = run_datagen(
+            args.env, args.datagen_demos, args.workers, args.control_mode
+        )
     stem.with_suffix(".json").write_text(json.dumps(report, indent=2))
     markdown = to_markdown(report)
     stem.with_suffix(".md").write_text(markdown)
