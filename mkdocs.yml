@@ -84,3 +84,4 @@ nav:
       - experiments/index.md
       - experiments/stack-policy-experiments.md
       - experiments/2026-12-stack-policy-recipes.md
+      - experiments/2026-12-22-shelf-tamp.md
