@@ -229,8 +229,9 @@ def main() -> int:
     parser.add_argument(
         "--budget",
         type=float,
-        default=5.0,
-        help="planning budget (s) up to two objects; each further object adds 2.5 s",
+        default=None,
+        help="planning budget (s) up to two objects; each further object adds 2.5 s "
+        "(default: the env's recommended budget, else 5)",
     )
     parser.add_argument(
         "--control-mode",
@@ -243,6 +244,10 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    if args.budget is None:
+        from optimus_envs import recommended_plan_budget
+
+        args.budget = recommended_plan_budget(args.env) or SolverConfig().budget_s
     task = args.env.split("/")[-1].removesuffix("-v0")
     args.out.mkdir(parents=True, exist_ok=True)
     suffix = "_joint" if args.control_mode == "joint_delta_position" else ""

@@ -60,3 +60,11 @@ def test_unknown_id_through_gymnasium_also_fails():
 def test_bad_constructor_arguments_fail_early(kwargs, message):
     with pytest.raises(ValueError, match=message):
         gym.make("Optimus/Stack-v0", **kwargs)
+
+
+def test_shelf_tasks_recommend_a_longer_planning_budget():
+    assert optimus_envs.recommended_plan_budget("Optimus/Stack-v0") is None
+    for env_id in optimus_envs.ENV_IDS:
+        if "/Shelf" in env_id:
+            assert optimus_envs.recommended_plan_budget(env_id) == 15.0
+    assert optimus_envs.recommended_plan_budget("Optimus/Nope-v0") is None

@@ -65,3 +65,18 @@ def test_shelf_grasps_enter_horizontally_and_leave_before_rising(expert):
         assert rise < 0.06, segment
         approach = kinematics.fk(segment.trajectory.positions[-1])[:3, 2]
         assert abs(approach[2]) < np.sin(np.deg2rad(30)), approach
+
+
+def test_the_expert_and_datagen_take_the_registered_budget(tmp_path):
+    from optimus_tamp.datagen.config import DatagenConfig
+
+    shelf = TampExpert(gym.make("Optimus/ShelfPick-1-v0", obs_type="state"))
+    stack = TampExpert(gym.make("Optimus/Stack-v0", obs_type="state"))
+    assert shelf.solver_config.budget_s == 15.0
+    assert stack.solver_config is None  # the solver's own default and per-object scaling
+    out = tmp_path / "d"
+    assert DatagenConfig("Optimus/ShelfPick-1-v0", 1, out).plan_budget_s == 15.0
+    assert DatagenConfig("Optimus/Stack-v0", 1, out).plan_budget_s == 5.0
+    assert DatagenConfig("Optimus/ShelfPick-1-v0", 1, out, plan_budget_s=3.0).plan_budget_s == 3.0
+    shelf.close()
+    stack.close()

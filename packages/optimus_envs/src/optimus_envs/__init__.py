@@ -27,7 +27,13 @@ from optimus_envs.errors import (
     UnknownNameError,
     exit_on_user_error,
 )
-from optimus_envs.registration import ENV_IDS, UnknownEnvIdError, make, register_envs
+from optimus_envs.registration import (
+    ENV_IDS,
+    UnknownEnvIdError,
+    make,
+    recommended_plan_budget,
+    register_envs,
+)
 from optimus_envs.world_state import WorldState
 
 register_envs()
@@ -48,6 +54,7 @@ __all__ = [
     "exit_on_user_error",
     "make",
     "panda_urdf_path",
+    "recommended_plan_budget",
     "run_episode",
 ]
 __version__ = "0.1.0"

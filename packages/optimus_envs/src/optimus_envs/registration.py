@@ -28,13 +28,17 @@ class EnvRegistration:
 
     ``longest_demo_steps`` is the longest TAMP-expert demonstration measured for the task
     (replans included); the episode limit is :data:`EPISODE_LIMIT_FACTOR` times it,
-    rounded up to a multiple of 10.
+    rounded up to a multiple of 10. ``plan_budget_s`` is the planning budget the task's
+    expert needs when it needs more than the solver's default (a shelf's side approaches
+    take longer to bind than a table top's); planners and the data generator use it
+    unless told otherwise (:func:`recommended_plan_budget`).
     """
 
     name: str
     entry_point: str
     longest_demo_steps: int
     kwargs: dict[str, Any] = field(default_factory=dict)
+    plan_budget_s: float | None = None
 
     @property
     def env_id(self) -> str:
@@ -48,10 +52,14 @@ class EnvRegistration:
 _PICK_PLACE = "optimus_envs.envs.pick_place:PickPlaceEnv"
 _MULTI_PICK_PLACE = "optimus_envs.envs.pick_place:MultiPickPlaceEnv"
 _SHELF_PICK = "optimus_envs.envs.shelf:ShelfPickEnv"
+_SHELF_RECEPTACLE = "optimus_envs.envs.shelf:ShelfReceptacleEnv"
+# benchmarks/tamp_success.py: with the solver's default 5 s, most ShelfPick-1 plans ran out
+# of time on a loaded 2-core host (docs/experiments/2026-12-22-shelf-tamp.md).
+_SHELF_BUDGET = 15.0
 
 # Longest demonstrations: the Stack family's over 200 episodes of
 # benchmarks/tamp_success.py, the PickPlace family's over 50 (PickPlace-1/19/72, Two) or
-# 30 (Three, Four, Bins) episodes.
+# 30 (Three, Four, Bins) episodes, the Shelf family's over 100 ShelfPick-1 episodes.
 REGISTRATIONS: tuple[EnvRegistration, ...] = (
     EnvRegistration("Stack", "optimus_envs.envs.stack:StackEnv", 119, {"num_blocks": 2}),
     EnvRegistration("StackThree", "optimus_envs.envs.stack:StackEnv", 268, {"num_blocks": 3}),
@@ -65,10 +73,10 @@ REGISTRATIONS: tuple[EnvRegistration, ...] = (
     EnvRegistration("PickPlaceThree", _MULTI_PICK_PLACE, 622, {"num_objects": 3}),
     EnvRegistration("PickPlaceFour", _MULTI_PICK_PLACE, 572, {"num_objects": 4}),
     EnvRegistration("PickPlaceBins", "optimus_envs.envs.pick_place:PickPlaceBinsEnv", 592),
-    EnvRegistration("ShelfPick-1", _SHELF_PICK, 150, {"object_set": "1"}),
-    EnvRegistration("ShelfPick-19", _SHELF_PICK, 150, {"object_set": "19"}),
-    EnvRegistration("ShelfPick-72", _SHELF_PICK, 150, {"object_set": "72"}),
-    EnvRegistration("ShelfReceptacle", "optimus_envs.envs.shelf:ShelfReceptacleEnv", 150),
+    EnvRegistration("ShelfPick-1", _SHELF_PICK, 440, {"object_set": "1"}, _SHELF_BUDGET),
+    EnvRegistration("ShelfPick-19", _SHELF_PICK, 440, {"object_set": "19"}, _SHELF_BUDGET),
+    EnvRegistration("ShelfPick-72", _SHELF_PICK, 440, {"object_set": "72"}, _SHELF_BUDGET),
+    EnvRegistration("ShelfReceptacle", _SHELF_RECEPTACLE, 440, plan_budget_s=_SHELF_BUDGET),
 )
 
 ENV_IDS: tuple[str, ...] = tuple(r.env_id for r in REGISTRATIONS)
@@ -90,6 +98,15 @@ def register_envs() -> None:
             max_episode_steps=registration.max_episode_steps,
             kwargs=dict(registration.kwargs),
         )
+
+
+def recommended_plan_budget(env_id: str) -> float | None:
+    """The planning budget (s) a TAMP expert on ``env_id`` should use by default, or None
+    for the solver's own default."""
+    for registration in REGISTRATIONS:
+        if registration.env_id == env_id:
+            return registration.plan_budget_s
+    return None
 
 
 def make(env_id: str, **kwargs: Any) -> gym.Env:

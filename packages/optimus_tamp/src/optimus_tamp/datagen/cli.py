@@ -39,8 +39,9 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument(
         "--plan-budget",
         type=float,
-        default=5.0,
-        help="seconds per plan up to two objects; each further object adds 2.5 s",
+        default=None,
+        help="seconds per plan up to two objects; each further object adds 2.5 s "
+        "(default: the env's recommended budget, else 5)",
     )
     parser.add_argument("--stall-steps", type=int, default=5)
     parser.add_argument(

@@ -11,6 +11,8 @@ from optimus_tamp.datagen.filters import DEFAULT_WORKSPACE, WorkspaceBox
 from optimus_tamp.datagen.noise import ActionNoise
 from optimus_tamp.errors import DatasetConflictError, InvalidInputError
 
+DEFAULT_PLAN_BUDGET_S = 5.0
+
 
 @dataclass(frozen=True)
 class DatagenConfig:
@@ -23,7 +25,8 @@ class DatagenConfig:
     image_size: int = 84
     # None = the task's default cameras; () = no cameras (a state-only dataset).
     camera_names: tuple[str, ...] | None = None
-    plan_budget_s: float = 5.0
+    # None: the env's recommended budget (optimus_envs.recommended_plan_budget), else 5 s.
+    plan_budget_s: float | None = None
     stall_steps: int = 5
     plan_shard_size: int = 5
     render_shard_size: int = 20
@@ -46,6 +49,13 @@ class DatagenConfig:
         return ActionNoise(self.action_noise, self.action_noise_rotation)
 
     def __post_init__(self) -> None:
+        if self.plan_budget_s is None:
+            from optimus_envs import recommended_plan_budget
+
+            budget = recommended_plan_budget(self.env_id)
+            object.__setattr__(
+                self, "plan_budget_s", DEFAULT_PLAN_BUDGET_S if budget is None else budget
+            )
         if self.num_demos < 1:
             raise InvalidInputError(f"--num-demos must be at least 1, got {self.num_demos}.")
         if self.workers < 1:

@@ -30,6 +30,7 @@ import gymnasium as gym
 import mink
 import numpy as np
 
+from optimus_envs import recommended_plan_budget
 from optimus_envs.planning import planning_env
 from optimus_tamp.errors import ExpertFailure
 from optimus_tamp.execution.schedule import ScheduledStep, schedule
@@ -72,6 +73,10 @@ class TampExpert(gym.Wrapper):
     ) -> None:
         super().__init__(env)
         self.planning = planning_env(env)
+        recommended = recommended_plan_budget(env.spec.id) if env.spec is not None else None
+        if solver_config is None and recommended is not None:
+            # The env's registration knows its task needs a longer budget (Shelf).
+            solver_config = SolverConfig(budget_s=recommended)
         self.solver_config = solver_config
         self.solver: TampSolver | None = None
         self._solver_model_token: int | None = None
