@@ -33,6 +33,8 @@ import datasets
 import torch
 from lerobot.datasets.dataset_reader import DatasetReader
 
+from optimus_policy.errors import LeRobotVersionError
+
 BACKPORTED_TO = "0.6."  # the lerobot minor series whose reader this replaces
 
 
@@ -85,7 +87,7 @@ def use_column_view_delta_queries() -> None:
         return
     version = importlib.metadata.version("lerobot")
     if not version.startswith(BACKPORTED_TO):
-        raise RuntimeError(
+        raise LeRobotVersionError(
             f"optimus_policy.lerobot_backports replaces lerobot {BACKPORTED_TO}x's dataset "
             f"reader, but lerobot {version} is installed. Newer lerobot releases have the "
             "fix themselves (huggingface/lerobot#4314): remove the backport call."

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
+from optimus_policy.errors import DatasetNotFoundError
+
 SPLIT_COLUMN = "gen/split"
 
 
@@ -18,7 +20,10 @@ def episode_splits(root: Path) -> dict[str, list[int]]:
     """Episode indices by split; every episode is ``train`` if the column is absent."""
     files = sorted((Path(root) / "meta" / "episodes").rglob("*.parquet"))
     if not files:
-        raise FileNotFoundError(f"{root} has no meta/episodes/*.parquet: not a LeRobot v3 dataset.")
+        raise DatasetNotFoundError(
+            f"{root} has no meta/episodes/*.parquet: not a LeRobot v3 dataset. Pass the "
+            "root that optimus-datagen wrote."
+        )
     splits: dict[str, list[int]] = {"train": [], "validation": []}
     for path in files:
         table = pq.read_table(path)

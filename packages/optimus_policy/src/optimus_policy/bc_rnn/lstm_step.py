@@ -23,6 +23,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from optimus_policy.errors import ConfigError
+
 LSTMState = tuple[torch.Tensor, torch.Tensor]
 
 
@@ -35,7 +37,7 @@ def check_steppable(lstm: nn.LSTM) -> None:
     }
     if any(unsupported.values()):
         names = ", ".join(name for name, present in unsupported.items() if present)
-        raise ValueError(
+        raise ConfigError(
             f"lstm_step supports a unidirectional nn.LSTM with biases and no projection; "
             f"this one has {names}. Step it with the module itself."
         )

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import torch
 
+from optimus_policy.errors import ConfigError
+
 
 def compile_rollouts(policy) -> None:
     """Compile the per-frame encoder and the transformer of a transformer-based policy."""
@@ -21,7 +23,10 @@ def compile_rollouts(policy) -> None:
 
     transformer = getattr(policy, "transformer", None)
     if transformer is None:
-        raise ValueError(f"{type(policy).__name__} has no observation transformer to compile.")
+        raise ConfigError(
+            f"{type(policy).__name__} has no observation transformer to compile; compile "
+            "a Transformer-GMM or BeT policy, or act without compiling."
+        )
     inductor.freezing = True
     policy.eval()
     transformer.tokens = torch.compile(transformer.tokens, dynamic=False)

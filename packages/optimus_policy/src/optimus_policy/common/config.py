@@ -32,6 +32,7 @@ from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 
 from optimus_policy.common.optimizer import FusedAdamWConfig
 from optimus_policy.common.schedule import LinearDecaySchedulerConfig
+from optimus_policy.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -138,7 +139,7 @@ class OptimusPolicyConfig(PreTrainedConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.preset not in PRESETS:
-            raise ValueError(f"Unknown preset {self.preset!r}; choose one of {sorted(PRESETS)}.")
+            raise ConfigError(f"Unknown preset {self.preset!r}; choose one of {sorted(PRESETS)}.")
         preset = PRESETS[self.preset]
         self.num_layers = preset.layers if self.num_layers is None else self.num_layers
         self.num_heads = preset.heads if self.num_heads is None else self.num_heads
@@ -149,19 +150,27 @@ class OptimusPolicyConfig(PreTrainedConfig):
         if self.dtype is None:
             self.dtype = "bfloat16" if str(self.device).startswith("cuda") else "float32"
         if self.dtype not in ("bfloat16", "float16", "float32"):
-            raise ValueError(f"dtype must be bfloat16, float16 or float32, got {self.dtype!r}.")
+            raise ConfigError(
+                f"dtype must be bfloat16, float16 or float32, got {self.dtype!r}; or leave it "
+                "unset for bfloat16 on CUDA and float32 elsewhere."
+            )
         self.check_cpu_dtypes()
         if not self.normalization_std_floor > 0:
-            raise ValueError("normalization_std_floor must be positive.")
+            raise ConfigError(
+                f"normalization_std_floor must be positive, got {self.normalization_std_floor!r}; "
+                "the default is 1e-2."
+            )
         if self.ema_decay is not None and not 0.0 < self.ema_decay < 1.0:
-            raise ValueError(
+            raise ConfigError(
                 f"ema_decay must be in (0, 1) or None (off), got {self.ema_decay!r}; "
                 "0.9999 averages over roughly the last 10K steps."
             )
         if self.context_length < 1:
-            raise ValueError("context_length must be at least 1.")
+            raise ConfigError(
+                f"context_length must be at least 1, got {self.context_length}; the paper's is 8."
+            )
         if self.gripper_vote_dim is not None and not isinstance(self.gripper_vote_dim, int):
-            raise ValueError(
+            raise ConfigError(
                 f"gripper_vote_dim must be an int or None, got {self.gripper_vote_dim!r}."
             )
 
@@ -179,13 +188,13 @@ class OptimusPolicyConfig(PreTrainedConfig):
         for name, pack_flag, plan, exists in plans:
             value = getattr(self, name)
             if value not in ("float32", "bfloat16"):
-                raise ValueError(f"{name} must be float32 or bfloat16, got {value!r}.")
+                raise ConfigError(f"{name} must be float32 or bfloat16, got {value!r}.")
             if value == "float32":
                 continue
             if not exists:
-                raise ValueError(f"{name}: {self.type} has no {plan}; leave {name} at float32.")
+                raise ConfigError(f"{name}: {self.type} has no {plan}; leave {name} at float32.")
             if not getattr(self, pack_flag):
-                raise ValueError(
+                raise ConfigError(
                     f"{name} applies to the packed CPU {plan} only; set {pack_flag}=True "
                     f"or leave {name} at float32."
                 )
@@ -205,32 +214,35 @@ class OptimusPolicyConfig(PreTrainedConfig):
 
     def validate_features(self) -> None:
         if ACTION not in self.output_features:
-            raise ValueError("The dataset has no 'action' feature to imitate.")
+            raise ConfigError(
+                "The dataset has no 'action' feature to imitate; train on a dataset that "
+                "optimus-datagen wrote."
+            )
         missing = [k for k in self.low_dim_keys or [] if k not in self.input_features]
         if missing:
             have = sorted(self.input_features)
-            raise ValueError(
+            raise ConfigError(
                 f"Preset {self.preset!r} needs inputs {missing}, which the dataset lacks (it has "
                 f"{have}). Pick another preset or set --policy.low_dim_keys."
             )
         if self.use_images and not self.image_features:
-            raise ValueError(
+            raise ConfigError(
                 f"Preset {self.preset!r} uses cameras but the dataset has none; use "
                 "--policy.preset=lowdim for state-only datasets."
             )
         dim = self.gripper_vote_dim
         if dim is not None and not -self.action_dim <= dim < self.action_dim:
-            raise ValueError(
+            raise ConfigError(
                 f"gripper_vote_dim={dim} is outside the {self.action_dim}-dim action; use -1 "
                 "for the Optimus gripper or None to sample it."
             )
         shapes = {tuple(self.input_features[k].shape) for k in self.camera_keys}
         if len(shapes) > 1:
-            raise ValueError(f"All cameras must have the same image shape, got {sorted(shapes)}.")
+            raise ConfigError(f"All cameras must have the same image shape, got {sorted(shapes)}.")
         for key in self.low_dim_keys or []:
             feature = self.input_features[key]
             if feature.type not in (FeatureType.STATE, FeatureType.ENV) or len(feature.shape) != 1:
-                raise ValueError(f"{key} is not a flat state vector ({feature}).")
+                raise ConfigError(f"{key} is not a flat state vector ({feature}).")
 
     # --- LeRobot training presets -------------------------------------------------------
     def get_optimizer_preset(self) -> FusedAdamWConfig:

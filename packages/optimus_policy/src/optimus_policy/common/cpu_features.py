@@ -18,9 +18,15 @@ from __future__ import annotations
 
 import torch
 
+from optimus_policy.errors import UnsupportedCPUFeatureError
 
-class UnsupportedCPUFeatureError(RuntimeError):
-    """A precision or plan was asked for that this CPU cannot run."""
+__all__ = [
+    "UnsupportedCPUFeatureError",
+    "bf16_convolutions_supported",
+    "cpu_name",
+    "native_bf16_supported",
+    "require_bf16_convolutions",
+]
 
 
 def cpu_name() -> str:

@@ -38,6 +38,7 @@ import torch
 from torch import nn
 
 from optimus_policy.common.vision import contiguous_state
+from optimus_policy.errors import ConfigError
 
 
 def _buffer_name(parameter_name: str) -> str:
@@ -50,7 +51,7 @@ class WeightEMA(nn.Module):
     def __init__(self, parameters: Iterable[tuple[str, nn.Parameter]], decay: float) -> None:
         super().__init__()
         if not 0.0 < decay < 1.0:
-            raise ValueError(f"EMA decay must be in (0, 1), got {decay!r}; try 0.9999.")
+            raise ConfigError(f"EMA decay must be in (0, 1), got {decay!r}; try 0.9999.")
         self.decay = decay
         self.names: list[str] = []
         for name, parameter in parameters:

@@ -12,12 +12,17 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from optimus_policy.errors import ConfigError
+
 
 class CausalSelfAttention(nn.Module):
     def __init__(self, dim: int, heads: int, dropout: float) -> None:
         super().__init__()
         if dim % heads:
-            raise ValueError(f"Embedding dim {dim} is not divisible by {heads} heads.")
+            raise ConfigError(
+                f"Embedding dim {dim} is not divisible by {heads} heads; pick an embed_dim "
+                "that is a multiple of num_heads."
+            )
         self.heads = heads
         self.qkv = nn.Linear(dim, 3 * dim)
         self.out = nn.Linear(dim, dim)

@@ -20,6 +20,8 @@ from collections.abc import Callable, Hashable
 import torch
 from torch import nn
 
+from optimus_policy.errors import ConfigError
+
 
 def plan_applies(module: nn.Module, inputs: torch.Tensor, weight: torch.Tensor) -> bool:
     """Whether a CPU inference plan of ``module`` may run on ``inputs`` (float32 tensors).
@@ -82,7 +84,7 @@ class PlanCache[Plan]:
 
     def __init__(self, dtype: torch.dtype = torch.float32) -> None:
         if dtype not in self.dtypes:
-            raise ValueError(f"{type(self).__name__} runs in float32 or bfloat16, not {dtype}.")
+            raise ConfigError(f"{type(self).__name__} runs in float32 or bfloat16, not {dtype}.")
         self.dtype = dtype
         self._plans: dict[Hashable, Plan] = {}
         self._snapshot: WeightSnapshot | None = None

@@ -49,6 +49,7 @@ from torchvision.models.resnet import BasicBlock
 
 from optimus_policy.common.cpu_features import require_bf16_convolutions
 from optimus_policy.common.inference_plan import PlanCache
+from optimus_policy.errors import ConfigError
 
 
 def packing_supported() -> bool:
@@ -191,7 +192,7 @@ class PackedTrunk(PlanCache[_Plan]):
                 if ok and block.downsample is not None:
                     ok = [type(m) for m in block.downsample] == [nn.Conv2d, nn.BatchNorm2d]
         if not ok:
-            raise ValueError(
+            raise ConfigError(
                 "PackedTrunk folds torchvision's ResNet-18/34 trunk (conv, bn, relu, maxpool, "
                 "BasicBlock stages); this trunk differs. Turn off config.pack_cpu_encoders."
             )

@@ -12,6 +12,7 @@ from torch import nn
 
 from optimus_policy.common.config import OptimusPolicyConfig
 from optimus_policy.common.ema import WeightEMA
+from optimus_policy.errors import InputError, PolicyStateError
 
 
 class OptimusPolicy(PreTrainedPolicy):
@@ -68,20 +69,23 @@ class OptimusPolicy(PreTrainedPolicy):
     def update(self) -> None:
         """Called by ``lerobot-train`` after every optimiser step: fold the weights in."""
         if self.config.ema_decay is not None and self.ema is None:
-            raise RuntimeError(
+            raise PolicyStateError(
                 f"{type(self).__name__} sets ema_decay but never called init_weight_average();"
                 " call it at the end of __init__."
             )
         if self.ema is not None:
             if self._acting_with_ema:
-                raise RuntimeError("update() in eval mode: call policy.train() first.")
+                raise PolicyStateError("update() in eval mode: call policy.train() first.")
             self.ema.update(self._averaged_parameters())
 
     def state_dict(self, *args, **kwargs):
         if not self._acting_with_ema:
             return super().state_dict(*args, **kwargs)
         if kwargs.get("keep_vars") or (len(args) > 2 and args[2]):
-            raise ValueError("state_dict(keep_vars=True) in eval mode with an EMA is ambiguous.")
+            raise InputError(
+                "state_dict(keep_vars=True) in eval mode with an EMA is ambiguous: the "
+                "parameters hold the averages. Call policy.train() first."
+            )
         self._swap_ema()  # the detached tensors it returns keep the canonical storages
         try:
             return super().state_dict(*args, **kwargs)
@@ -114,7 +118,7 @@ class OptimusPolicy(PreTrainedPolicy):
             return action
         if action.dim() == 3:
             return action[:, -1]
-        raise ValueError(
+        raise InputError(
             f"batch['{ACTION}'] has shape {tuple(action.shape)}; expected (batch, action_dim) "
             "or (batch, steps, action_dim)."
         )

@@ -19,6 +19,7 @@ from optimus_policy.common.init import init_gpt_weights
 from optimus_policy.common.observation import ObservationFeatures
 from optimus_policy.common.packed_gpt import PackedGPT
 from optimus_policy.common.window import FrameWindow
+from optimus_policy.errors import InputError
 
 
 class ObservationTransformer(nn.Module):
@@ -64,7 +65,10 @@ class ObservationTransformer(nn.Module):
     def _embed(self, tokens: torch.Tensor) -> torch.Tensor:
         length = tokens.shape[1]
         if length > self.context_length:
-            raise ValueError(f"{length} tokens exceed the context length {self.context_length}.")
+            raise InputError(
+                f"{length} tokens exceed the context length {self.context_length}; pass at "
+                "most context_length frames."
+            )
         return self.dropout(self.norm(tokens + self.position[:, :length]))
 
     def forward(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:

@@ -13,6 +13,7 @@ from torch import nn
 
 from optimus_policy.common.inference_plan import plan_applies
 from optimus_policy.common.packed_trunk import PackedTrunk, packing_supported
+from optimus_policy.errors import ConfigError
 
 
 class SpatialSoftmax(nn.Module):
@@ -59,7 +60,7 @@ class VisualEncoder(nn.Module):
     ):
         super().__init__()
         if pack_dtype != torch.float32 and not (pack_for_cpu and packing_supported()):
-            raise ValueError(
+            raise ConfigError(
                 f"A {pack_dtype} trunk exists only as the packed CPU plan, which needs "
                 "pack_cpu_encoders and a PyTorch build with oneDNN; leave cpu_encoder_dtype "
                 "at float32."
@@ -131,7 +132,10 @@ def crop_images(
     """
     height, width = images.shape[-2:]
     if size > min(height, width):
-        raise ValueError(f"Crop {size} is larger than the {height}x{width} images.")
+        raise ConfigError(
+            f"Crop {size} is larger than the {height}x{width} images; set crop_size at most "
+            f"{min(height, width)}, or None for no crop."
+        )
     if size == height and size == width:
         return images
     if not random:

@@ -13,6 +13,8 @@ from typing import Any
 
 from gymnasium import spaces
 
+from optimus_policy.errors import CheckpointError
+
 # How LeRobot's ``preprocess_observation`` names the env's observation keys.
 LOW_DIM_FEATURES = {
     "agent_pos": "observation.state",
@@ -49,7 +51,7 @@ def check_policy_fits_env(
                 f"{observed[key]} in the env"
             )
     if mismatches:
-        raise ValueError(
+        raise CheckpointError(
             f"The checkpoint does not fit {env_id}'s observations: {'; '.join(mismatches)}. "
             "Evaluate it with a dataset of the task and cameras it was trained on; if that "
             "dataset came from an older optimus-datagen, regenerate it and retrain."

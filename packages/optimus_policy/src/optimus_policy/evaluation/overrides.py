@@ -15,6 +15,7 @@ from optimus_policy.common.cpu_features import (
     native_bf16_supported,
     require_bf16_convolutions,
 )
+from optimus_policy.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -41,13 +42,13 @@ class ActingOverrides:
             config.most_likely_mode = True
         if self.no_ema:
             if config.ema_decay is None:
-                raise ValueError(
+                raise ConfigError(
                     f"--no-ema: {checkpoint} was trained without an EMA of its weights."
                 )
             config.act_with_ema = False
         if self.cpu_encoder_dtype is not None:
             if not getattr(config, "camera_keys", None):
-                raise ValueError(
+                raise ConfigError(
                     f"--cpu-encoder-dtype: {checkpoint} has no cameras, so no camera trunk "
                     "to run in another precision."
                 )
@@ -55,7 +56,7 @@ class ActingOverrides:
             config.cpu_encoder_dtype = self.cpu_encoder_dtype
         if self.cpu_transformer_dtype is not None:
             if not config.uses_observation_transformer:
-                raise ValueError(
+                raise ConfigError(
                     f"--cpu-transformer-dtype: {checkpoint} is a {config.type}, which has no "
                     "transformer to run in another precision."
                 )
@@ -70,7 +71,7 @@ def _check_cpu_precision(flag: str, plan: str, dtype: str, config) -> None:
     """Raise unless the policy acts on the CPU and this CPU can run the plan in ``dtype``;
     warn where bf16 would be emulated."""
     if not str(config.device).startswith("cpu"):
-        raise ValueError(
+        raise ConfigError(
             f"{flag} sets the packed CPU {plan}'s precision, but this policy acts on "
             f"{config.device}; drop the flag or pass --device cpu."
         )

@@ -15,6 +15,7 @@ import numpy as np
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from optimus_policy.errors import ConfigError, DatasetError
 from optimus_policy.splits import episode_splits
 
 SIM_STATE_KEY = "sim_state"
@@ -35,7 +36,7 @@ def dataset_env_kwargs(root: Path) -> tuple[str, dict]:
     """The env id and kwargs the dataset was generated with (``gen/env_*`` columns)."""
     table = _episode_table(root)
     if "gen/env_id" not in table.column_names:
-        raise ValueError(f"{root} was not made by optimus-datagen (no gen/env_id column).")
+        raise DatasetError(f"{root} was not made by optimus-datagen (no gen/env_id column).")
     env_id = table.column("gen/env_id")[0].as_py()
     kwargs = json.loads(table.column("gen/env_kwargs")[0].as_py())
     return env_id, kwargs
@@ -51,13 +52,16 @@ def validation_problems(
     """
     root = Path(root)
     if count < 1 or skip < 0:
-        raise ValueError(f"Need at least one problem and skip >= 0, got {count} and {skip}.")
+        raise ConfigError(
+            f"Need at least one problem and skip >= 0, got {count} and {skip}; pass "
+            "--episodes 1 or more and --skip 0 or more."
+        )
     episodes = episode_splits(root).get(split, [])
     if not episodes:
-        raise ValueError(f"{root} has no {split!r} episodes to evaluate on.")
+        raise DatasetError(f"{root} has no {split!r} episodes to evaluate on.")
     if skip + count > len(episodes):
         wanted = f"{count} requested" + (f" after the first {skip}" if skip else "")
-        raise ValueError(
+        raise DatasetError(
             f"{root} has {len(episodes)} {split} episodes, fewer than the {wanted}; "
             "generate more demos or pass a smaller --episodes" + (" or --skip." if skip else ".")
         )
@@ -78,12 +82,12 @@ def validation_problems(
         filters=[("frame_index", "==", 0)],
     )
     if SIM_STATE_KEY not in data.column_names:
-        raise ValueError(f"{root} stores no {SIM_STATE_KEY!r}: the simulator cannot be restored.")
+        raise DatasetError(f"{root} stores no {SIM_STATE_KEY!r}: the simulator cannot be restored.")
     problems = []
     for episode in chosen:
         rows = data.filter(pc.equal(data.column("episode_index"), episode))
         if rows.num_rows != 1:
-            raise ValueError(f"Episode {episode} of {root} has no first frame.")
+            raise DatasetError(f"Episode {episode} of {root} has no first frame.")
         state = np.array(rows.column(SIM_STATE_KEY)[0].as_py(), dtype=np.float64)
         problems.append(Problem(episode, seeds.get(episode), state))
     return problems
