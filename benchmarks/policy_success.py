@@ -145,7 +145,7 @@ def run_name_parts(
 
 def saved_checkpoint(run: Path, step: int) -> Path:
     """The ``pretrained_model`` that ``run`` saved at ``step``; LeRobot pads the step."""
-    from optimus_policy.averaging import run_checkpoints
+    from optimus_policy.checkpoints import run_checkpoints
 
     saved = {int(c.name): c for c in run_checkpoints(run)}
     if step not in saved:
@@ -165,7 +165,7 @@ def train(
     device: str | None,
     all_steps: bool = False,
 ) -> Path:
-    from optimus_policy.train import checkpoint_step, last_checkpoint
+    from optimus_policy.checkpoints import checkpoint_step, last_checkpoint
     from optimus_policy.train import main as train_main
 
     head, tail = run_name_parts(kind, root, preset, recipe, all_steps)
@@ -272,8 +272,8 @@ def evaluate_cached(
     import gymnasium as gym
 
     import optimus_envs  # noqa: F401  (registers the ids gym.spec looks up)
+    from optimus_policy.checkpoints import selection_record
     from optimus_policy.evaluation.problems import dataset_env_kwargs
-    from optimus_policy.selection import selection_record
 
     selected = selection_record(checkpoint) if checkpoint else None
 
@@ -334,17 +334,13 @@ def copy_selection(run: Path, out: Path, kind: str) -> None:
 
 def averaged_model(run: Path, last: int) -> Path:
     """The average of ``run``'s last ``last`` checkpoints, made once and then reused."""
-    from optimus_policy.averaging import (
-        RECORD_FILE,
-        average_checkpoints,
-        pretrained_dir,
-        run_checkpoints,
-    )
+    from optimus_policy.averaging import average_checkpoints
+    from optimus_policy.checkpoints import AVERAGING_RECORD, pretrained_dir, run_checkpoints
 
     checkpoints = run_checkpoints(run)[-last:]  # main() skips runs with fewer
     out = run / "averaged" / f"last{last}" / "pretrained_model"
     sources = [str(pretrained_dir(c)) for c in checkpoints]
-    record = out / RECORD_FILE
+    record = out / AVERAGING_RECORD
     if not record.exists() or json.loads(record.read_text()) != sources:
         average_checkpoints(checkpoints, out)
     return out
@@ -356,7 +352,7 @@ def longest_shorter_run(head: str, tail: str, steps: int) -> Path | None:
     Continuing it (``optimus train --continue-from``) trains what a fresh run would, since
     the schedule's length is its own (100K steps) and not the run's, and saves the hours.
     """
-    from optimus_policy.train import checkpoint_step, last_checkpoint
+    from optimus_policy.checkpoints import checkpoint_step, last_checkpoint
 
     pattern = re.compile(re.escape(head) + r"(\d+)" + re.escape(tail))
     found = []
@@ -371,7 +367,7 @@ def longest_shorter_run(head: str, tail: str, steps: int) -> Path | None:
 
 def training_record(run: Path, checkpoint: Path | None = None) -> dict:
     """What the run's last checkpoint (or ``checkpoint``) says: steps, batch, schedule."""
-    from optimus_policy.train import checkpoint_step, last_checkpoint
+    from optimus_policy.checkpoints import checkpoint_step, last_checkpoint
 
     chosen = checkpoint or last_checkpoint(run)
     if chosen is None:
@@ -555,7 +551,7 @@ def main() -> int:
         steps = args.steps if kind == POLICIES[0] else args.baseline_steps
         checkpoint = None
         if kind == POLICIES[0] and args.at_step is not None:
-            from optimus_policy.train import last_checkpoint
+            from optimus_policy.checkpoints import last_checkpoint
 
             head, tail = run_name_parts(kind, root, args.preset, recipe, all_steps)
             run = (None if all_steps else given.get(kind)) or RUNS / f"{head}{steps}{tail}"
@@ -571,7 +567,7 @@ def main() -> int:
         training[kind + (" (all steps)" if all_steps else "")] = record
         averages: tuple[int | None, ...] = (None,)
         if args.average_last:
-            from optimus_policy.averaging import run_checkpoints
+            from optimus_policy.checkpoints import run_checkpoints
 
             if len(run_checkpoints(run)) >= args.average_last:
                 averages += (args.average_last,)

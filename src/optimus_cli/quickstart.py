@@ -255,7 +255,7 @@ def _train(train: Path, dataset: Path, args: argparse.Namespace, recipe: Trainin
     """Train, resume an interrupted run from its last checkpoint, or reuse a finished one."""
     import shutil
 
-    from optimus_policy.train import checkpoint_step, last_checkpoint
+    from optimus_policy.checkpoints import checkpoint_step, last_checkpoint
     from optimus_policy.train import main as train_main
 
     checkpoint = last_checkpoint(train)

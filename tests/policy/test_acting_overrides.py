@@ -1,14 +1,16 @@
-"""``optimus-eval``'s acting flags reach the loaded policy (evaluation/overrides)."""
+"""``optimus-eval``'s acting flags reach the loaded policy (optimus_policy.acting)."""
 
 from __future__ import annotations
 
 import pytest
 import torch
 
+from optimus_policy.acting import ActingOverrides
+from optimus_policy.checkpoints import load_policy
+from optimus_policy.common.cpu_features import bf16_convolutions_supported
 from optimus_policy.common.packed_trunk import packing_supported
 from optimus_policy.common.processor import make_optimus_pre_post_processors
-from optimus_policy.evaluation.cli import build_parser, load_policy
-from optimus_policy.evaluation.overrides import ActingOverrides
+from optimus_policy.evaluation.cli import build_parser
 
 from .conftest import make_policy
 
@@ -26,15 +28,23 @@ def _save_checkpoint(policy, directory) -> None:
 
 
 @pytest.mark.skipif(not packing_supported(), reason="PyTorch built without oneDNN")
+@pytest.mark.skipif(
+    not bf16_convolutions_supported(),
+    reason="this CPU cannot pack bf16 convolutions (no AVX-512 BW/VL/DQ or AVX-NE-CONVERT)",
+)
 def test_a_bfloat16_trunk_is_applied_to_a_saved_camera_policy(tmp_path):
     _save_checkpoint(make_policy(num_layers=1), tmp_path / "camera")
-    policy, _, _, config = load_policy(tmp_path / "camera", "cpu")
+    loaded = load_policy(tmp_path / "camera", "cpu")
+    policy = loaded.policy
+    config = loaded.config
     encoders = policy.transformer.features.encoders.values()
     assert config.cpu_encoder_dtype == "float32"
     assert {e.packed_trunk.dtype for e in encoders} == {torch.float32}
 
     overrides = ActingOverrides(cpu_encoder_dtype="bfloat16")
-    policy, _, _, config = load_policy(tmp_path / "camera", "cpu", overrides)
+    loaded = load_policy(tmp_path / "camera", "cpu", overrides)
+    policy = loaded.policy
+    config = loaded.config
     encoders = policy.transformer.features.encoders.values()
     assert config.cpu_encoder_dtype == "bfloat16"
     assert {e.packed_trunk.dtype for e in encoders} == {torch.bfloat16}
@@ -61,10 +71,14 @@ def test_the_flag_takes_only_the_two_precisions():
 
 def test_a_bfloat16_transformer_is_applied_to_a_saved_policy(tmp_path):
     _save_checkpoint(make_policy(preset="lowdim", num_layers=1), tmp_path / "lowdim")
-    policy, _, _, config = load_policy(tmp_path / "lowdim", "cpu")
+    loaded = load_policy(tmp_path / "lowdim", "cpu")
+    policy = loaded.policy
+    config = loaded.config
     assert policy.transformer.packed_gpt.dtype == torch.float32
     overrides = ActingOverrides(cpu_transformer_dtype="bfloat16")
-    policy, _, _, config = load_policy(tmp_path / "lowdim", "cpu", overrides)
+    loaded = load_policy(tmp_path / "lowdim", "cpu", overrides)
+    policy = loaded.policy
+    config = loaded.config
     assert config.cpu_transformer_dtype == "bfloat16"
     assert policy.transformer.packed_gpt.dtype == torch.bfloat16
 

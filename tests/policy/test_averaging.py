@@ -22,7 +22,7 @@ def _saved(tmp_path, name, seed, **overrides):
 def test_a_real_run_averages_into_a_loadable_policy(tmp_path):
     """Two checkpoints of one lerobot-train run, averaged through ``optimus average``."""
     from optimus_cli.main import main as optimus_main
-    from optimus_policy.evaluation.cli import load_policy
+    from optimus_policy.checkpoints import load_policy
 
     run = train_lowdim_run(tmp_path, "--save-freq", "1")
     assert optimus_main(["average", "--run", str(run), "--last", "2"]) == 0
@@ -36,7 +36,9 @@ def test_a_real_run_averages_into_a_loadable_policy(tmp_path):
     assert moved  # a training step changed the weights, so the average is a new model
     for key in moved:
         torch.testing.assert_close(averaged[key], (first[key] + second[key]) / 2)
-    policy, preprocessor, _, _ = load_policy(out, "cpu")
+    loaded = load_policy(out, "cpu")
+    policy = loaded.policy
+    preprocessor = loaded.preprocessor
     assert preprocessor is not None
     assert torch.equal(dict(policy.state_dict())[moved[0]], averaged[moved[0]])
 
@@ -62,5 +64,5 @@ def test_one_checkpoint_or_a_missing_model_fails_clearly(tmp_path):
     one = _saved(tmp_path, "a", 0)
     with pytest.raises(ValueError, match="at least two"):
         average_checkpoints([one], tmp_path / "out")
-    with pytest.raises(FileNotFoundError, match=r"No model\.safetensors"):
+    with pytest.raises(FileNotFoundError, match=r"No policy checkpoint at .*nowhere"):
         average_checkpoints([one, tmp_path / "nowhere"], tmp_path / "out")

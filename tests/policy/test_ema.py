@@ -133,8 +133,8 @@ def test_camera_policies_act_in_channels_last_and_save_and_train_contiguously(tm
 
 
 def test_lerobot_train_saves_the_average_and_evaluation_loads_it(tmp_path):
-    from optimus_policy.evaluation.cli import load_policy
-    from optimus_policy.evaluation.overrides import ActingOverrides
+    from optimus_policy.acting import ActingOverrides
+    from optimus_policy.checkpoints import load_policy
 
     run = train_lowdim_run(tmp_path, "--", "--policy.ema_decay=0.9")
     checkpoint = run / "checkpoints" / "last" / "pretrained_model"
@@ -142,7 +142,9 @@ def test_lerobot_train_saves_the_average_and_evaluation_loads_it(tmp_path):
     assert float(state["ema.updates"]) == 2  # lerobot-train called update() per step
     averaged = [k for k in state if k.startswith("ema.") and k != "ema.updates"]
     assert averaged
-    policy, _, _, config = load_policy(checkpoint, "cpu")
+    loaded = load_policy(checkpoint, "cpu")
+    policy = loaded.policy
+    config = loaded.config
     assert config.ema_decay == 0.9
     parameters = dict(policy.named_parameters())
     for key in averaged:
@@ -150,7 +152,9 @@ def test_lerobot_train_saves_the_average_and_evaluation_loads_it(tmp_path):
         assert torch.equal(parameters[name], state[key]), name
 
     # optimus-eval --no-ema
-    trained, _, _, config = load_policy(checkpoint, "cpu", ActingOverrides(no_ema=True))
+    loaded = load_policy(checkpoint, "cpu", ActingOverrides(no_ema=True))
+    trained = loaded.policy
+    config = loaded.config
     assert config.act_with_ema is False
     parameters = dict(trained.named_parameters())
     for key in averaged:
@@ -163,8 +167,8 @@ def test_lerobot_train_saves_the_average_and_evaluation_loads_it(tmp_path):
 
 
 def test_no_ema_is_refused_for_a_policy_trained_without_one(tmp_path):
-    from optimus_policy.evaluation.cli import load_policy
-    from optimus_policy.evaluation.overrides import ActingOverrides
+    from optimus_policy.acting import ActingOverrides
+    from optimus_policy.checkpoints import load_policy
 
     make_policy(preset="lowdim").save_pretrained(tmp_path / "plain")
     with pytest.raises(ValueError, match="without an EMA"):

@@ -259,7 +259,7 @@ def test_a_cpu_without_bf16_convolutions_refuses_a_bf16_trunk_when_it_is_made(mo
 
 
 def test_an_eval_override_to_a_bf16_trunk_is_refused_up_front(monkeypatch):
-    from optimus_policy.evaluation.overrides import ActingOverrides
+    from optimus_policy.acting import ActingOverrides
 
     from .conftest import make_policy
 

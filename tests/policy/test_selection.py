@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
+from optimus_policy.checkpoints import SELECTION_RECORD
 from optimus_policy.evaluation import cli as eval_cli
 from optimus_policy.evaluation.problems import validation_problems
 from optimus_policy.selection import (
-    RECORD_FILE,
     Candidate,
     CandidateScore,
     best,
@@ -65,7 +65,7 @@ def test_select_then_evaluate_on_the_problems_left_out(tamp_dataset, trained_run
     assert (trained_run / "selection" / "selection.png").is_file()
 
     selected = trained_run / "selected" / "pretrained_model"
-    record = json.loads((selected / RECORD_FILE).read_text())
+    record = json.loads((selected / SELECTION_RECORD).read_text())
     assert record["selection_episodes"] == [selection_episode] and record["candidates"] == 2
     chosen = max(
         report["scores"], key=lambda s: (s["success_mean"], s["step"], s["weights"] == "ema")

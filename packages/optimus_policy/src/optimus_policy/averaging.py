@@ -28,35 +28,22 @@ import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
-MODEL_FILE = "model.safetensors"
-RECORD_FILE = "averaged_from.json"
+from optimus_policy.checkpoints import (
+    AVERAGING_RECORD,
+    MODEL_FILE,
+    pretrained_dir,
+    read_config,
+    read_weights,
+    run_checkpoints,
+)
+from optimus_policy.errors import CheckpointError, ConfigError
+
 # Config fields that may differ between checkpoints of one run without changing the model.
 _RUN_FIELDS = ("pretrained_path",)
 
 
-def pretrained_dir(checkpoint: Path) -> Path:
-    """``checkpoint`` itself or its ``pretrained_model`` directory, whichever holds a model."""
-    for candidate in (checkpoint / "pretrained_model", checkpoint):
-        if (candidate / MODEL_FILE).is_file() and (candidate / "config.json").is_file():
-            return candidate
-    raise FileNotFoundError(
-        f"No {MODEL_FILE} and config.json at {checkpoint} or {checkpoint / 'pretrained_model'};"
-        " pass LeRobot checkpoint directories (RUN/checkpoints/STEP)."
-    )
-
-
-def run_checkpoints(run: Path) -> list[Path]:
-    """A LeRobot run's numbered checkpoints, oldest first (``last`` is a link to one)."""
-    root = run / "checkpoints"
-    steps = sorted(p for p in root.glob("[0-9]*") if p.is_dir()) if root.is_dir() else []
-    if not steps:
-        raise FileNotFoundError(f"{run} has no numbered checkpoints under checkpoints/.")
-    return steps
-
-
 def _model_config(directory: Path) -> dict:
-    config = json.loads((directory / "config.json").read_text())
-    return {k: v for k, v in config.items() if k not in _RUN_FIELDS}
+    return {k: v for k, v in read_config(directory).items() if k not in _RUN_FIELDS}
 
 
 def _processor_files(directory: Path) -> dict[str, bytes]:
@@ -66,41 +53,56 @@ def _processor_files(directory: Path) -> dict[str, bytes]:
 def average_checkpoints(checkpoints: Sequence[Path], out: Path) -> Path:
     """Write the average of ``checkpoints`` to ``out`` (a ``pretrained_model`` dir)."""
     import torch
-    from safetensors.torch import load_file, save_file
+    from safetensors.torch import save_file
 
     if len(checkpoints) < 2:
-        raise ValueError(f"Averaging needs at least two checkpoints, got {len(checkpoints)}.")
+        raise ConfigError(
+            f"Averaging needs at least two checkpoints, got {len(checkpoints)}; pass more, "
+            "or evaluate the one as it is."
+        )
     sources = [pretrained_dir(Path(c)) for c in checkpoints]
     newest = sources[-1]
     config, processors = _model_config(newest), _processor_files(newest)
     for source in sources[:-1]:
         if _model_config(source) != config:
-            raise ValueError(f"{source} has another config than {newest}: not the same model.")
+            raise CheckpointError(
+                f"{source} has another config than {newest}: not the same model. Average "
+                "only the checkpoints of one run."
+            )
         if _processor_files(source) != processors:
-            raise ValueError(
+            raise CheckpointError(
                 f"{source} normalises with other statistics than {newest}; average only the "
                 "checkpoints of one run."
             )
-    states = [load_file(source / MODEL_FILE) for source in sources]
+    states = [read_weights(source) for source in sources]
     if any(state.keys() != states[-1].keys() for state in states):
-        raise ValueError("The checkpoints hold different tensors: not the same model.")
+        raise CheckpointError(
+            "The checkpoints hold different tensors: not the same model. Average only the "
+            "checkpoints of one run."
+        )
     averaged = {}
     for key, reference in states[-1].items():
         tensors = [state[key] for state in states]
         if any(t.shape != reference.shape for t in tensors):
-            raise ValueError(f"Tensor {key!r} has another shape in some checkpoint.")
+            raise CheckpointError(
+                f"Tensor {key!r} has another shape in some checkpoint: not the same model. "
+                "Average only the checkpoints of one run."
+            )
         if reference.is_floating_point():
             total = torch.stack([t.to(torch.float64) for t in tensors]).mean(0)
             averaged[key] = total.to(reference.dtype).contiguous()
         elif all(torch.equal(t, reference) for t in tensors):
             averaged[key] = reference
         else:
-            raise ValueError(f"Non-float tensor {key!r} differs between checkpoints.")
+            raise CheckpointError(
+                f"Non-float tensor {key!r} differs between checkpoints, so they cannot be "
+                "averaged; average checkpoints of one run, trained with the same buffers."
+            )
     if out.exists():
         shutil.rmtree(out)
     shutil.copytree(newest, out, ignore=shutil.ignore_patterns(MODEL_FILE))
     save_file(averaged, out / MODEL_FILE)
-    (out / RECORD_FILE).write_text(json.dumps([str(s) for s in sources], indent=2))
+    (out / AVERAGING_RECORD).write_text(json.dumps([str(s) for s in sources], indent=2))
     return out
 
 

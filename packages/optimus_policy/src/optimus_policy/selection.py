@@ -35,17 +35,23 @@ every candidate's score (the PNG needs matplotlib).
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import shutil
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from optimus_policy.averaging import MODEL_FILE, pretrained_dir, run_checkpoints
-
-RECORD_FILE = "selected_from.json"
-WEIGHTS = ("ema", "training")
+from optimus_policy.checkpoints import (
+    SELECTION_RECORD,
+    STEP_FILE,
+    WEIGHTS,
+    checkpoint_info,
+    copy_checkpoint,
+    pretrained_dir,
+    run_checkpoints,
+    weights_hash,
+)
+from optimus_policy.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -94,16 +100,15 @@ class CandidateScore:
 def candidates(run: Path, from_step: int = 0, weights: str = "both") -> list[Candidate]:
     """The run's checkpoints at or after ``from_step``, once per set of weights to try."""
     if weights not in ("both", *WEIGHTS):
-        raise ValueError(f"weights must be 'both', 'ema' or 'training', got {weights!r}.")
+        raise ConfigError(f"weights must be 'both', 'ema' or 'training', got {weights!r}.")
     found = []
     for checkpoint in run_checkpoints(run):
         step = int(checkpoint.name)
         if step < from_step:
             continue
-        config = json.loads((pretrained_dir(checkpoint) / "config.json").read_text())
-        has_ema = config.get("ema_decay") is not None
+        has_ema = checkpoint_info(checkpoint).has_ema
         if weights == "ema" and not has_ema:
-            raise ValueError(
+            raise ConfigError(
                 f"{checkpoint} was trained without an EMA of its weights; select with "
                 "--weights training (or both)."
             )
@@ -114,16 +119,10 @@ def candidates(run: Path, from_step: int = 0, weights: str = "both") -> list[Can
             if weights in ("both", kind)
         ]
     if not found:
-        raise ValueError(f"{run} has no checkpoints at or after step {from_step}.")
+        raise ConfigError(
+            f"{run} has no checkpoints at or after step {from_step}; lower --from-step."
+        )
     return found
-
-
-def _weights_hash(checkpoint: Path) -> str:
-    digest = hashlib.sha256()
-    with open(pretrained_dir(checkpoint) / MODEL_FILE, "rb") as file:
-        while block := file.read(1 << 22):
-            digest.update(block)
-    return digest.hexdigest()[:16]
 
 
 def episode_limit(dataset: Path) -> int:
@@ -143,7 +142,7 @@ def episode_limit(dataset: Path) -> int:
 
 def _result_key(candidate: Candidate, problems: SelectionProblems) -> dict:
     return {
-        "weights_sha256": _weights_hash(candidate.checkpoint),
+        "weights_sha256": weights_hash(pretrained_dir(candidate.checkpoint)),
         "weights": candidate.weights,
         "dataset": str(problems.dataset.resolve()),
         "episodes": problems.episodes,
@@ -193,18 +192,11 @@ def score(
 def best(scores: list[CandidateScore]) -> CandidateScore:
     """The highest success; ties to the later step, then to the EMA."""
     if not scores:
-        raise ValueError("No candidates were scored.")
+        raise ConfigError("No candidates were scored; select from a run with checkpoints.")
     return max(
         scores,
         key=lambda s: (s.success_mean, s.candidate.step, s.candidate.weights == "ema"),
     )
-
-
-def _link_or_copy(source: str, destination: str) -> None:
-    try:
-        os.link(source, destination)
-    except OSError:  # another filesystem, or one without hard links
-        shutil.copy2(source, destination)
 
 
 def write_selected(
@@ -212,17 +204,12 @@ def write_selected(
 ) -> Path:
     """Write ``chosen`` as the checkpoint directory ``out``; returns its pretrained_model."""
     source = pretrained_dir(chosen.candidate.checkpoint)
-    step_file = chosen.candidate.checkpoint / "training_state" / "training_step.json"
+    step_file = chosen.candidate.checkpoint / STEP_FILE
     if out.exists():
         shutil.rmtree(out)
-    model = out / "pretrained_model"
-    ignored = shutil.ignore_patterns("config.json", RECORD_FILE)
-    shutil.copytree(source, model, ignore=ignored, copy_function=_link_or_copy)
-    # Written afresh, not through a hard link, so the source checkpoint stays as it was.
-    config = json.loads((source / "config.json").read_text())
-    if chosen.candidate.has_ema:
-        config["act_with_ema"] = chosen.candidate.weights == "ema"
-    (model / "config.json").write_text(json.dumps(config, indent=4))
+    model = copy_checkpoint(
+        source, out / "pretrained_model", act_with_ema=chosen.candidate.weights == "ema"
+    )
     (out / "training_state").mkdir()
     shutil.copy2(step_file, out / "training_state" / step_file.name)
     record = {
@@ -235,14 +222,8 @@ def write_selected(
         "success": chosen.success_mean,
         "candidates": candidates_scored,
     }
-    (model / RECORD_FILE).write_text(json.dumps(record, indent=2))
+    (model / SELECTION_RECORD).write_text(json.dumps(record, indent=2))
     return model
-
-
-def selection_record(checkpoint: Path) -> dict | None:
-    """What ``optimus-select`` recorded in a selected ``pretrained_model``; None otherwise."""
-    path = checkpoint / RECORD_FILE
-    return json.loads(path.read_text()) if path.is_file() else None
 
 
 def markdown(scores: list[CandidateScore], chosen: CandidateScore, problems: SelectionProblems):

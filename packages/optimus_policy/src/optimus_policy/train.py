@@ -28,6 +28,19 @@ import sys
 from pathlib import Path
 
 from optimus_policy import POLICY_TYPES
+from optimus_policy.checkpoints import (
+    CONTINUATION_RECORD,
+    TRAIN_CONFIG_FILE,
+    checkpoint_step,
+    last_checkpoint,
+    read_config,
+)
+from optimus_policy.errors import (
+    CheckpointError,
+    CheckpointNotFoundError,
+    DatasetError,
+    OutputExistsError,
+)
 from optimus_policy.splits import episode_splits
 
 PAPER_BATCH_SIZE = 16
@@ -62,7 +75,10 @@ def lerobot_train_command(args: argparse.Namespace, extra: list[str]) -> list[st
     root = args.dataset.resolve()
     train_episodes = episode_splits(root)["train"]
     if not train_episodes:
-        raise ValueError(f"{root} has no train episodes.")
+        raise DatasetError(
+            f"{root} has no train episodes; generate the dataset with optimus-datagen, whose "
+            "split keeps most episodes for training."
+        )
     device = args.device or default_device()
     command = [
         sys.executable,
@@ -96,20 +112,6 @@ def lerobot_train_command(args: argparse.Namespace, extra: list[str]) -> list[st
     return command + extra
 
 
-def last_checkpoint(out: Path) -> Path | None:
-    """The ``checkpoints/last/pretrained_model`` of a LeRobot run dir, if it saved one."""
-    path = Path(out) / "checkpoints" / "last" / "pretrained_model"
-    return path if (path / "train_config.json").exists() else None
-
-
-def checkpoint_step(checkpoint: Path) -> int:
-    """The optimiser step a LeRobot checkpoint was saved at."""
-    import json
-
-    state = checkpoint.parent / "training_state" / "training_step.json"
-    return int(json.loads(state.read_text())["step"])
-
-
 def continue_run(source: Path, out: Path, steps: int) -> Path:
     """Start run dir ``out`` from the last checkpoint of ``source``, to go on to ``steps``.
 
@@ -123,24 +125,25 @@ def continue_run(source: Path, out: Path, steps: int) -> Path:
     """
     checkpoint = last_checkpoint(source)
     if checkpoint is None:
-        raise FileNotFoundError(
-            f"{source} has no checkpoints/last/pretrained_model/train_config.json to continue."
+        raise CheckpointNotFoundError(
+            f"{source} has no checkpoints/last/pretrained_model/{TRAIN_CONFIG_FILE} to "
+            "continue; pass a run that saved a checkpoint."
         )
     step = checkpoint_step(checkpoint)
     if steps <= step:
-        raise ValueError(f"{source} is already at step {step}; give --steps above it.")
+        raise CheckpointError(f"{source} is already at step {step}; give --steps above it.")
     if out.exists() and any(out.iterdir()):
-        raise FileExistsError(f"{out} is not empty; continue into a new --out, or --resume it.")
+        raise OutputExistsError(f"{out} is not empty; continue into a new --out, or --resume it.")
     step_dir = checkpoint.parent.resolve()
     copied = out / "checkpoints" / step_dir.name
     shutil.copytree(step_dir, copied)
     (out / "checkpoints" / "last").symlink_to(step_dir.name)
-    config_path = copied / "pretrained_model" / "train_config.json"
+    config_path = copied / "pretrained_model" / TRAIN_CONFIG_FILE
     config = json.loads(config_path.read_text())
     config |= {"output_dir": str(out.resolve()), "steps": steps}
     config_path.write_text(json.dumps(config, indent=4))
     record = {"run": str(source.resolve()), "step": step}
-    (out / "continued_from.json").write_text(json.dumps(record, indent=2))
+    (out / CONTINUATION_RECORD).write_text(json.dumps(record, indent=2))
     return out
 
 
@@ -148,9 +151,9 @@ def resume_command(out: Path, extra: list[str]) -> list[str]:
     """``lerobot-train --resume`` from the last checkpoint of ``out``, as LeRobot documents."""
     checkpoint = last_checkpoint(out)
     if checkpoint is None:
-        raise FileNotFoundError(
-            f"{out} has no checkpoints/last/pretrained_model/train_config.json to resume from; "
-            "delete it and start again."
+        raise CheckpointNotFoundError(
+            f"{out} has no checkpoints/last/pretrained_model/{TRAIN_CONFIG_FILE} to resume "
+            "from; delete it and start again."
         )
     return [
         sys.executable,
@@ -235,7 +238,7 @@ def _trains_lowdim_on_cpu(args: argparse.Namespace) -> bool:
         checkpoint = last_checkpoint(args.out)
         if checkpoint is None:  # resume_command has already said why
             return False
-        config = json.loads((checkpoint / "config.json").read_text())
+        config = read_config(checkpoint)
         return config.get("preset") == "lowdim" and not str(config.get("device")).startswith("cuda")
     return args.preset == "lowdim" and (args.device or default_device()) == "cpu"
 

@@ -41,7 +41,9 @@ from optimus_policy.common.vision import contiguous_state
 from optimus_policy.errors import ConfigError
 
 
-def _buffer_name(parameter_name: str) -> str:
+def buffer_name(parameter_name: str) -> str:
+    """The name of a parameter's average in :class:`WeightEMA` (and under ``ema.`` in a
+    saved state dict): buffer names cannot hold dots."""
     return parameter_name.replace(".", "__")
 
 
@@ -56,7 +58,7 @@ class WeightEMA(nn.Module):
         self.names: list[str] = []
         for name, parameter in parameters:
             self.names.append(name)
-            self.register_buffer(_buffer_name(name), parameter.detach().clone())
+            self.register_buffer(buffer_name(name), parameter.detach().clone())
         # Float (exact up to 16.7M updates), not int: checkpoint averaging averages every
         # float tensor and demands equality of the others, and a count differs between them.
         self.register_buffer("updates", torch.zeros((), dtype=torch.float32))
@@ -65,7 +67,7 @@ class WeightEMA(nn.Module):
         self.register_state_dict_post_hook(contiguous_state)
 
     def averages(self) -> list[torch.Tensor]:
-        return [getattr(self, _buffer_name(name)) for name in self.names]
+        return [getattr(self, buffer_name(name)) for name in self.names]
 
     def current_decay(self) -> float:
         n = float(self.updates)

@@ -29,8 +29,15 @@ import os
 from dataclasses import asdict
 from pathlib import Path
 
+from optimus_policy.acting import ActingOverrides
+from optimus_policy.checkpoints import (
+    AVERAGING_RECORD,
+    load_policy,
+    pretrained_dir,
+    selection_record,
+)
+from optimus_policy.errors import CheckpointError, ConfigError
 from optimus_policy.evaluation.compatibility import check_policy_fits_env
-from optimus_policy.evaluation.overrides import ActingOverrides
 from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
 from optimus_policy.evaluation.report import Summary, markdown, summarise
 from optimus_policy.evaluation.rollout import EpisodeResult
@@ -42,43 +49,6 @@ from optimus_policy.evaluation.workers import (
     RolloutJob,
     run_jobs,
 )
-from optimus_policy.selection import selection_record
-
-
-def resolve_checkpoint(path: Path) -> Path:
-    """A ``pretrained_model`` directory from a checkpoint, a training output dir, or itself."""
-    for candidate in (
-        path,
-        path / "pretrained_model",
-        path / "checkpoints" / "last" / "pretrained_model",
-    ):
-        if (candidate / "config.json").is_file() and (candidate / "model.safetensors").is_file():
-            return candidate
-    raise FileNotFoundError(
-        f"No policy checkpoint (config.json and model.safetensors) at {path}; pass a "
-        "pretrained_model directory or a lerobot-train output directory."
-    )
-
-
-def load_policy(path: Path, device: str | None, overrides: ActingOverrides | None = None):
-    from lerobot.configs import PreTrainedConfig
-    from lerobot.policies.factory import get_policy_class, make_pre_post_processors
-
-    import optimus_policy  # noqa: F401  (registers the policy types)
-
-    checkpoint = resolve_checkpoint(path)
-    config = PreTrainedConfig.from_pretrained(checkpoint)
-    if device is not None:
-        config.device = device
-    (overrides or ActingOverrides()).apply(config, checkpoint)
-    policy = get_policy_class(config.type).from_pretrained(checkpoint, config=config)
-    policy.eval()
-    preprocessor, postprocessor = make_pre_post_processors(
-        config,
-        pretrained_path=str(checkpoint),
-        preprocessor_overrides={"device_processor": {"device": config.device}},
-    )
-    return policy, preprocessor, postprocessor, config
 
 
 def check_not_selected_on(checkpoint: Path, dataset: Path, problems: list) -> dict | None:
@@ -92,7 +62,7 @@ def check_not_selected_on(checkpoint: Path, dataset: Path, problems: list) -> di
         return selected
     reused = sorted({p.episode_index for p in problems} & set(selected["selection_episodes"]))
     if reused:
-        raise ValueError(
+        raise CheckpointError(
             f"{checkpoint} was selected on validation episodes {reused} of {dataset}, which "
             "this evaluation would score it on too, overstating it. Pass --skip past them, "
             "or select on later episodes (optimus-select --skip, the default leaves the "
@@ -128,10 +98,13 @@ def _write_videos(results: list[EpisodeResult], directory: Path, name: str) -> l
 
 def evaluate(args: argparse.Namespace) -> dict:
     if args.workers < 1:
-        raise ValueError(f"--workers must be at least 1, got {args.workers}.")
+        raise ConfigError(f"--workers must be at least 1, got {args.workers}.")
     env_id, env_kwargs = dataset_env_kwargs(args.dataset)
     if args.env is not None and args.env != env_id:
-        raise ValueError(f"{args.dataset} was generated in {env_id}, not {args.env}.")
+        raise ConfigError(
+            f"{args.dataset} was generated in {env_id}, not {args.env}; drop --env or pass "
+            "the dataset of that env."
+        )
     problems = validation_problems(args.dataset, args.episodes, skip=args.skip)
     seeds = list(range(args.seed, args.seed + args.seeds))
     report: dict = {
@@ -151,7 +124,7 @@ def evaluate(args: argparse.Namespace) -> dict:
     ]
     report["workers"] = args.workers
     if args.policy is not None:
-        checkpoint = resolve_checkpoint(args.policy)
+        checkpoint = pretrained_dir(args.policy)
         selected = check_not_selected_on(checkpoint, args.dataset, problems)
         overrides = ActingOverrides(
             args.gripper_vote,
@@ -160,15 +133,14 @@ def evaluate(args: argparse.Namespace) -> dict:
             args.cpu_encoder_dtype,
             args.cpu_transformer_dtype,
         )
-        policy, preprocessor, postprocessor, config = load_policy(
-            args.policy, args.device, overrides
-        )
+        loaded = load_policy(args.policy, args.device, overrides)
+        config = loaded.config
         env = make_env(env_id, env_kwargs, args.videos)
         check_policy_fits_env(config.input_features, env.observation_space, env_id)
         spec = PolicyRunnerSpec(
             args.policy, args.device, overrides, env_id, env_kwargs, args.videos
         )
-        local = PolicyRunner(policy, preprocessor, postprocessor, env)
+        local = PolicyRunner(loaded, env)
         with rollout_threads(config.device, bool(config.camera_keys)) as threads:
             threads = max(1, threads // args.workers)
             results = run_jobs(spec, jobs, args.workers, threads, "policy", local)
@@ -189,7 +161,7 @@ def evaluate(args: argparse.Namespace) -> dict:
             variant += f", {cpu_trunk_dtype} CPU trunk"
         if cpu_transformer_dtype not in (None, "float32"):
             variant += f", {cpu_transformer_dtype} CPU transformer"
-        averaged = checkpoint / "averaged_from.json"
+        averaged = checkpoint / AVERAGING_RECORD
         if averaged.is_file():  # written by optimus-average
             variant += f", {len(json.loads(averaged.read_text()))} checkpoints averaged"
         if selected is not None:

@@ -27,14 +27,14 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from optimus_policy.evaluation.overrides import ActingOverrides
+from optimus_policy.acting import ActingOverrides
+from optimus_policy.errors import ConfigError
 from optimus_policy.evaluation.rollout import EpisodeResult, run_expert_episode, run_policy_episode
 
 if TYPE_CHECKING:
     import gymnasium as gym
-    from lerobot.policies.pretrained import PreTrainedPolicy
-    from lerobot.processor import PolicyProcessorPipeline
 
+    from optimus_policy.checkpoints import LoadedPolicy
     from optimus_tamp.execution.expert import TampExpert
 
 
@@ -66,28 +66,24 @@ class PolicyRunnerSpec:
     render: bool = False
 
     def build(self) -> Runner:
-        from optimus_policy.evaluation.cli import load_policy, make_env
+        from optimus_policy.checkpoints import load_policy
+        from optimus_policy.evaluation.cli import make_env
 
-        policy, preprocessor, postprocessor, _ = load_policy(
-            self.checkpoint, self.device, self.overrides
-        )
-        env = make_env(self.env_id, self.env_kwargs, self.render)
-        return PolicyRunner(policy, preprocessor, postprocessor, env)
+        loaded = load_policy(self.checkpoint, self.device, self.overrides)
+        return PolicyRunner(loaded, make_env(self.env_id, self.env_kwargs, self.render))
 
 
 @dataclass
 class PolicyRunner:
-    policy: PreTrainedPolicy
-    preprocessor: PolicyProcessorPipeline
-    postprocessor: PolicyProcessorPipeline
+    loaded: LoadedPolicy
     env: gym.Env
 
     def run(self, job: RolloutJob) -> EpisodeResult:
         return run_policy_episode(
             self.env,
-            self.policy,
-            self.preprocessor,
-            self.postprocessor,
+            self.loaded.policy,
+            self.loaded.preprocessor,
+            self.loaded.postprocessor,
             job.sim_state,
             job.seed,
             job.episode_index,
@@ -140,7 +136,7 @@ def run_jobs(
     a runner built from ``spec``; with more, each worker builds its own from ``spec``.
     """
     if workers < 1:
-        raise ValueError(f"--workers must be at least 1, got {workers}.")
+        raise ConfigError(f"--workers must be at least 1, got {workers}.")
     if workers == 1 or len(jobs) <= 1:
         runner = local if local is not None else spec.build()
         results = [runner.run(job) for job in tqdm(jobs, desc=desc, unit="episode")]

@@ -1,8 +1,9 @@
 """How ``optimus-eval`` may change the way a checkpoint acts, without retraining it.
 
 Every override is a field of the policy config that only acting reads; each is applied
-to the checkpoint's saved config before the policy is built, so the rollout workers
-(evaluation/workers) build the same policy as the main process.
+to the checkpoint's saved config before the policy is built
+(:func:`optimus_policy.checkpoints.load_policy`), so the rollout workers
+(``evaluation.workers``) build the same policy as the main process.
 """
 
 from __future__ import annotations
