@@ -232,16 +232,25 @@ def evaluate(
     device: str | None,
     gripper_vote: bool = False,
     no_ema: bool = False,
-):
-    from optimus_policy.evaluation.cli import build_parser, evaluate
+) -> list[dict]:
+    """The summaries (as saved) of ``policy`` and, with ``expert``, the TAMP expert beside it."""
+    from dataclasses import asdict
 
-    argv = ["--dataset", str(root), "--episodes", str(episodes), "--seeds", str(seeds)]
-    argv += ["--policy", str(policy)] if policy else []
-    argv += ["--expert"] if expert else []
-    argv += ["--device", device] if device else []
-    argv += ["--gripper-vote"] if gripper_vote else []
-    argv += ["--no-ema"] if no_ema else []
-    return evaluate(build_parser().parse_args(argv))["summaries"]
+    from optimus_cli.expert import TampExpertBaseline
+    from optimus_policy.evaluation import EvalConfig
+    from optimus_policy.evaluation import evaluate as evaluate_policy
+
+    config = EvalConfig(
+        dataset=root,
+        policy=policy,
+        episodes=episodes,
+        seeds=seeds,
+        device=device,
+        gripper_vote=gripper_vote,
+        no_ema=no_ema,
+    )
+    result = evaluate_policy(config, (TampExpertBaseline(),) if expert else ())
+    return [asdict(s) for s in result.summaries]
 
 
 def evaluate_cached(
@@ -269,11 +278,9 @@ def evaluate_cached(
     its last, and its result saved apart from the last's; a checkpoint that
     ``optimus-select`` wrote is saved apart again, keyed by what was selected.
     """
-    import gymnasium as gym
-
-    import optimus_envs  # noqa: F401  (registers the ids gym.spec looks up)
     from optimus_policy.checkpoints import selection_record
     from optimus_policy.evaluation.problems import dataset_env_kwargs
+    from optimus_policy.sim.envs import episode_limit
 
     selected = selection_record(checkpoint) if checkpoint else None
 
@@ -285,7 +292,7 @@ def evaluate_cached(
         "gripper_vote": gripper_vote,
         "average_last": average_last,
         "no_ema": no_ema,
-        "max_episode_steps": gym.spec(dataset_env_kwargs(root)[0]).max_episode_steps,
+        "max_episode_steps": episode_limit(dataset_env_kwargs(root)[0]),
         "selected": None
         if selected is None
         else {k: selected[k] for k in ("step", "weights", "selection_episodes", "seeds")},

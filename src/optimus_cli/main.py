@@ -41,9 +41,10 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _eval(args: argparse.Namespace) -> int:
+    from optimus_cli.expert import TampExpertBaseline
     from optimus_policy.evaluation.cli import run
 
-    return run(args)
+    return run(args, (TampExpertBaseline(),) if args.expert else ())
 
 
 def _average(args: argparse.Namespace) -> int:

@@ -180,9 +180,9 @@ class PhaseTimes:
 
 
 def run(args: argparse.Namespace) -> int:
+    from optimus_cli.expert import TampExpertBaseline
     from optimus_envs.rollout import format_summary
-    from optimus_policy.evaluation.cli import build_parser as eval_parser
-    from optimus_policy.evaluation.cli import evaluate
+    from optimus_policy.evaluation import EvalConfig, evaluate
     from optimus_tamp.datagen.config import DatagenConfig
     from optimus_tamp.datagen.generate import generate
     from optimus_tamp.rollout import expert_rollout
@@ -220,32 +220,23 @@ def run(args: argparse.Namespace) -> int:
     episodes = _validation_count(dataset)
     if args.eval_episodes is not None:
         episodes = min(episodes, args.eval_episodes)
-    eval_args = eval_parser().parse_args(
-        [
-            "--policy",
-            str(train),
-            "--dataset",
-            str(dataset),
-            "--episodes",
-            str(episodes),
-            "--seeds",
-            str(args.eval_seeds),
-            "--expert",
-            "--out",
-            str(out / "eval"),
-        ]
-        + (["--device", args.device] if args.device else [])
+    config = EvalConfig(
+        dataset=dataset,
+        policy=train,
+        episodes=episodes,
+        seeds=args.eval_seeds,
+        device=args.device,
+        out=out / "eval",
     )
-    report = evaluate(eval_args)
-    (out / "eval").mkdir(parents=True, exist_ok=True)
-    (out / "eval" / "eval.json").write_text(json.dumps(report, indent=2))
+    result = evaluate(config, (TampExpertBaseline(),))
+    result.write(out / "eval" / "eval.json")
     times.mark("evaluation")
     (out / "timings.json").write_text(json.dumps(times.as_dict(), indent=2))
     print(
         f"\n{DEFAULT_ENV}: {summary.kept} TAMP demos, {args.steps} training steps, "
         f"{episodes} held-out problems x {args.eval_seeds} seeds\n"
     )
-    print(report["table"])
+    print(result.table)
     print()
     print(times.table())
     return 0

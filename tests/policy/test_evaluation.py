@@ -1,4 +1,5 @@
-"""``optimus-eval`` end to end: a tiny TAMP dataset, a briefly trained policy, held-out problems
+"""Evaluation end to end, as ``optimus eval``/``optimus-eval`` and as the library call
+``evaluate(EvalConfig)``: a tiny TAMP dataset, a briefly trained policy, held-out problems
 (the ``tamp_dataset`` and ``trained_run`` fixtures of conftest)."""
 
 import json
@@ -7,7 +8,11 @@ import numpy as np
 import pytest
 import torch
 
+from optimus_cli.main import main as optimus_main
+from optimus_policy.errors import ConfigError
+from optimus_policy.evaluation import EvalConfig, EvalResult, evaluate
 from optimus_policy.evaluation.cli import main as eval_main
+from optimus_policy.evaluation.episode import EpisodeResult
 from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
 from optimus_policy.evaluation.threads import rollout_threads, rollout_threads_for
 
@@ -22,11 +27,13 @@ def test_validation_problems_restore_their_episodes(tamp_dataset):
 
 
 def test_train_then_evaluate_with_the_expert(tamp_dataset, trained_run, tmp_path):
+    """``optimus eval --expert``: the root CLI brings the TAMP expert as a baseline."""
     run = trained_run
     out = tmp_path / "eval"
     assert (
-        eval_main(
+        optimus_main(
             [
+                "eval",
                 "--policy",
                 str(run),
                 "--dataset",
@@ -67,14 +74,57 @@ def test_train_then_evaluate_with_the_expert(tamp_dataset, trained_run, tmp_path
     assert report["gripper_vote"] is False and report["most_likely_mode"] is False
     assert report["torch_threads"] == rollout_threads_for("cpu", has_cameras=False)
 
-    voted = tmp_path / "eval_vote"
-    common = ["--policy", str(run), "--dataset", str(tamp_dataset), "--episodes", "1"]
-    decoding = ["--gripper-vote", "--most-likely-mode"]
-    assert eval_main([*common, "--seeds", "1", *decoding, "--out", str(voted)]) == 0
-    report = json.loads((voted / "eval.json").read_text())
-    assert report["gripper_vote"] is True and report["most_likely_mode"] is True
+
+def test_evaluate_is_a_library_call_with_a_typed_result(tamp_dataset, trained_run, tmp_path):
+    config = EvalConfig(
+        dataset=tamp_dataset,
+        policy=trained_run,
+        episodes=1,
+        seeds=1,
+        gripper_vote=True,
+        most_likely_mode=True,
+        out=tmp_path / "eval_vote",
+    )
+    result = evaluate(config)
+    assert isinstance(result, EvalResult) and result.env_id == "Optimus/Stack-v0"
+    (summary,) = result.summaries
     name = "optimus_transformer_gmm (lowdim, gripper vote, most likely mode, EMA 0.9)"
-    assert report["summaries"][0]["name"] == name
+    assert summary.name == name and summary.seeds == [0]
+    policy = result.policy
+    assert policy.gripper_vote and policy.most_likely_mode and policy.ema_decay == 0.9
+    assert policy.checkpoint == trained_run / "checkpoints" / "last" / "pretrained_model"
+    (episode,) = policy.episodes
+    assert isinstance(episode, EpisodeResult) and episode.episode_index == result.problems[0]
+    assert len(episode.action_latencies_s) == episode.steps and not episode.frames
+    assert episode.success or episode.failure
+    report = result.as_json()
+    assert report["summaries"][0]["name"] == name and report["table"] == result.table
+    assert report["episode_results"][0]["gripper_changes"] == episode.gripper_changes
+    assert not config.out.exists()  # no videos asked for: evaluate writes nothing
+    result.write(config.out / "eval.json")
+    assert json.loads((config.out / "eval.json").read_text()) == json.loads(json.dumps(report))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "match"),
+    [
+        ("workers", 0, "--workers must be at least 1, got 0"),
+        ("seeds", 0, "--seeds must be at least 1"),
+        ("episodes", 0, "pass --episodes 1 or more"),
+        ("cpu_encoder_dtype", "float16", "float32 or bfloat16, got 'float16'"),
+    ],
+)
+def test_an_eval_config_that_cannot_work_is_refused_naming_the_fix(field, value, match):
+    with pytest.raises(ConfigError, match=match):
+        EvalConfig(dataset="data", policy="run", **{field: value})
+
+
+def test_nothing_to_evaluate_and_the_expert_without_the_planner_are_refused(tamp_dataset):
+    with pytest.raises(ConfigError, match="Nothing to evaluate"):
+        evaluate(EvalConfig(dataset=tamp_dataset))
+    # optimus-policy's own command has no planner: its --expert points to optimus eval.
+    with pytest.raises(SystemExit, match="optimus eval --expert"):
+        eval_main(["--dataset", str(tamp_dataset), "--expert"])
 
 
 def test_worker_processes_give_the_same_results(tamp_dataset, trained_run, tmp_path):
@@ -93,13 +143,12 @@ def test_worker_processes_give_the_same_results(tamp_dataset, trained_run, tmp_p
     for single, spread in zip(one["summaries"], two["summaries"], strict=True):
         assert spread["success_per_seed"] == single["success_per_seed"]
         assert spread["failures"] == single["failures"]
-    with pytest.raises(ValueError, match="--workers must be at least 1"):
+    with pytest.raises(SystemExit, match="--workers must be at least 1"):
         eval_main([*common, "--workers", "0", "--out", str(tmp_path / "none")])
 
 
 def test_the_interval_over_seeds_needs_two_seeds():
     from optimus_policy.evaluation.report import markdown, summarise
-    from optimus_policy.evaluation.rollout import EpisodeResult
 
     def results(seeds, successes):
         return [
@@ -118,32 +167,18 @@ def test_the_interval_over_seeds_needs_two_seeds():
     assert three.success_ci95 == pytest.approx((0.4516, 0.9484), abs=1e-4)
 
 
-def test_gripper_changes_count_each_switch_between_open_and_closed():
+def test_the_gripper_counts_of_the_episodes_are_averaged():
+    """Each episode counts its changes with optimus_envs.episode.GripperChanges."""
     from optimus_policy.evaluation.report import summarise
-    from optimus_policy.evaluation.rollout import EpisodeResult, GripperChanges
 
-    def changes(commands):
-        counter = GripperChanges()
-        for command in commands:
-            counter.observe(np.array([0.3, -0.2, command]))
-        return counter.count
-
-    assert changes([-1, -1, 1, 1, 1, -1]) == 2  # the gripper starts open: close, then open
-    assert changes([1, 1]) == 1
-    assert changes([-1, 0.0, -0.5]) == 0  # anything but > 0 opens
-    assert changes([0.2, -0.2, 0.2, -0.2]) == 4
     results = [EpisodeResult(0, 0, True, 9, gripper_changes=n) for n in (2, 4, 9)]
     assert summarise("policy", results).gripper_changes_mean == 5.0
-    counter = GripperChanges()  # observe says which commands open a closed gripper
-    opened = [counter.observe(np.array([0.0, c])) for c in (-1, 1, 1, -1, -1, 1, 0.0)]
-    assert opened == [False, False, False, True, False, False, True]
     results = [EpisodeResult(0, 0, False, 9, opens_away_from_support=n) for n in (0, 3)]
     assert summarise("policy", results).opens_away_from_support_mean == 1.5
 
 
 def test_failures_are_counted_by_reason_most_frequent_first():
     from optimus_policy.evaluation.report import markdown, summarise
-    from optimus_policy.evaluation.rollout import EpisodeResult
 
     reasons = [None, "dropped cube_1", "never grasped cube_1", "never grasped cube_1"]
     results = [

@@ -86,23 +86,28 @@ def test_select_then_evaluate_on_the_problems_left_out(tamp_dataset, trained_run
     assert evaluation["selected_from"]["step"] == record["step"]
     assert f"selected at step {record['step']}" in evaluation["summaries"][0]["name"]
     with pytest.raises(
-        ValueError, match=f"selected on validation episodes \\[{selection_episode}\\]"
+        SystemExit, match=f"selected on validation episodes \\[{selection_episode}\\]"
     ):
         eval_cli.main([*argv, "--episodes", "1", "--skip", "1", "--out", str(tmp_path / "biased")])
 
 
-def test_a_selection_resumes_from_its_saved_scores(tamp_dataset, trained_run, monkeypatch):
+def test_a_selection_resumes_from_its_saved_scores(tamp_dataset, trained_run):
+    """A saved score is reused while what it depends on is unchanged: marked by hand, the
+    mark comes back; with another seed the candidate is rolled out again."""
     common = ["--run", str(trained_run), "--dataset", str(tamp_dataset), "--episodes", "1"]
     resumed = [*common, "--skip", "1", "--from-step", "2", "--weights", "ema"]
     assert select_main(resumed) == 0
+    saved = trained_run / "selection" / "candidates" / "000002_ema.json"
+    record = json.loads(saved.read_text())
+    record["score"]["success_mean"] = 0.125  # no rollout of this policy gives 1/8 on 1 problem
+    saved.write_text(json.dumps(record))
 
-    def no_rollouts(args):
-        raise AssertionError("a saved score was rolled out again")
-
-    monkeypatch.setattr(eval_cli, "evaluate", no_rollouts)
     assert select_main(resumed) == 0
-    with pytest.raises(AssertionError, match="rolled out again"):  # another seed: new rollouts
-        select_main([*resumed, "--seed", "3"])
+    report = json.loads((trained_run / "selection" / "selection.json").read_text())
+    assert [s["success_mean"] for s in report["scores"]] == [0.125]
+    assert select_main([*resumed, "--seed", "3"]) == 0  # another seed: new rollouts
+    report = json.loads((trained_run / "selection" / "selection.json").read_text())
+    assert [s["success_mean"] for s in report["scores"]] != [0.125]
 
 
 def test_selection_fails_before_rolling_out_when_the_problems_are_too_few(

@@ -52,6 +52,7 @@ from optimus_policy.checkpoints import (
     weights_hash,
 )
 from optimus_policy.errors import ConfigError
+from optimus_policy.evaluation import EvalConfig, evaluate
 
 
 @dataclass(frozen=True)
@@ -127,17 +128,10 @@ def candidates(run: Path, from_step: int = 0, weights: str = "both") -> list[Can
 
 def episode_limit(dataset: Path) -> int:
     """The episode limit of the env ``dataset`` was generated in."""
-    import gymnasium as gym
-
-    try:
-        import optimus_envs  # noqa: F401  (registers the ids gym.spec looks up)
-    except ImportError as error:
-        raise SystemExit(
-            "optimus-select rolls out in the simulator: pip install 'optimus-policy[sim]'."
-        ) from error
     from optimus_policy.evaluation.problems import dataset_env_kwargs
+    from optimus_policy.sim.envs import episode_limit as env_episode_limit
 
-    return gym.spec(dataset_env_kwargs(dataset)[0]).max_episode_steps
+    return env_episode_limit(dataset_env_kwargs(dataset)[0])
 
 
 def _result_key(candidate: Candidate, problems: SelectionProblems) -> dict:
@@ -159,9 +153,8 @@ def score(
     device: str | None = None,
     workers: int = 1,
 ) -> CandidateScore:
-    """Roll ``candidate`` out on ``problems`` with ``optimus-eval``, or reuse its saved result."""
-    from optimus_policy.evaluation.cli import build_parser, evaluate
-
+    """Roll ``candidate`` out on ``problems`` (:func:`~optimus_policy.evaluation.evaluate`),
+    or reuse its saved result."""
     key = _result_key(candidate, problems)
     path = results_dir / f"{candidate.name}.json"
     if path.is_file():
@@ -169,20 +162,26 @@ def score(
         if saved["key"] == key:
             names = [f.name for f in fields(CandidateScore) if f.name != "candidate"]
             return CandidateScore(candidate, **{name: saved["score"][name] for name in names})
-    argv = ["--policy", str(pretrained_dir(candidate.checkpoint))]
-    argv += ["--dataset", str(problems.dataset), "--episodes", str(problems.episodes)]
-    argv += ["--skip", str(problems.skip), "--seed", str(problems.seeds[0])]
-    argv += ["--seeds", str(len(problems.seeds)), "--workers", str(workers)]
-    argv += ["--device", device] if device else []
-    argv += ["--no-ema"] if candidate.weights == "training" and candidate.has_ema else []
-    report = evaluate(build_parser().parse_args(argv))
-    (summary,) = report["summaries"]
+    config = EvalConfig(
+        dataset=problems.dataset,
+        policy=pretrained_dir(candidate.checkpoint),
+        episodes=problems.episodes,
+        skip=problems.skip,
+        seed=problems.seeds[0],
+        seeds=len(problems.seeds),
+        workers=workers,
+        device=device,
+        no_ema=candidate.weights == "training" and candidate.has_ema,
+    )
+    evaluation = evaluate(config)
+    (summary,) = evaluation.summaries
+    assert evaluation.policy is not None
     result = CandidateScore(
         candidate,
-        success_mean=summary["success_mean"],
-        success_per_seed=summary["success_per_seed"],
-        episode_indices=sorted({r["episode"] for r in report["episode_results"]}),
-        failures=summary["failures"],
+        success_mean=summary.success_mean,
+        success_per_seed=summary.success_per_seed,
+        episode_indices=sorted({r.episode_index for r in evaluation.policy.episodes}),
+        failures=summary.failures,
     )
     results_dir.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"key": key, "score": result.as_json()}, indent=2))

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
-from optimus_policy.evaluation.rollout import EpisodeResult
+from optimus_policy.evaluation.episode import EpisodeResult
 
 
 @dataclass(frozen=True)
@@ -27,11 +27,11 @@ class Summary:
     # Failed episodes by reason, most frequent first (empty in results saved before
     # evaluations recorded reasons, so that those still load).
     failures: dict[str, int] = field(default_factory=dict)
-    # Mean changes of the commanded gripper per episode (rollout.GripperChanges); None in
-    # results saved before evaluations counted them.
+    # Mean changes of the commanded gripper per episode (optimus_envs.episode.GripperChanges);
+    # None in results saved before evaluations counted them.
     gripper_changes_mean: float | None = None
     # Mean opens per episode while pinching an object away from its goal support
-    # (rollout.EpisodeResult.opens_away_from_support); None in older results.
+    # (evaluation.episode.EpisodeResult.opens_away_from_support); None in older results.
     opens_away_from_support_mean: float | None = None
 
 

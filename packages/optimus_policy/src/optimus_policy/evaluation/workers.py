@@ -1,16 +1,17 @@
 """Rollouts spread over worker processes (``optimus-eval --workers N``).
 
 Every episode of the protocol is independent: it starts from a saved simulator state,
-reseeds torch with its seed and resets the policy's window. So the episodes can run in
-any order, on any process, and give the same results; ``--workers N`` splits them over
-N spawned processes, each with its own env and its own copy of the policy (or TAMP
-expert), loaded once. Results come back in the order of the jobs, so ``eval.json`` is
-the same whatever N is.
+reseeds torch with its seed and resets the agent. So the episodes can run in any order,
+on any process, and give the same results; ``--workers N`` splits them over N spawned
+processes, each with its own env and its own copy of the agent, built once from a
+picklable :class:`RunnerSpec` (the policy's is :class:`optimus_policy.sim.runners.
+PolicyRunnerSpec`; the root CLI's TAMP expert brings its own). Results come back in the
+order of the jobs, so ``eval.json`` is the same whatever N is.
 
 Each worker acts on ``threads_per_worker`` CPU threads, so that N workers share the
-cores instead of oversubscribing them. The latency figures are measured inside the
-workers: with workers sharing the memory bus they run slower than one process alone, so
-quote the latency of a ``--workers 1`` run (the default).
+cores instead of oversubscribing them. The latencies are measured inside the workers:
+with workers sharing the memory bus they run slower than one process alone, so quote the
+latency of a ``--workers 1`` run (the default).
 """
 
 from __future__ import annotations
@@ -19,111 +20,31 @@ import multiprocessing
 import queue
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
-import numpy as np
 import torch
 from tqdm import tqdm
 
-from optimus_policy.acting import ActingOverrides
 from optimus_policy.errors import ConfigError
-from optimus_policy.evaluation.rollout import EpisodeResult, run_expert_episode, run_policy_episode
-
-if TYPE_CHECKING:
-    import gymnasium as gym
-
-    from optimus_policy.checkpoints import LoadedPolicy
-    from optimus_tamp.execution.expert import TampExpert
-
-
-@dataclass(frozen=True)
-class RolloutJob:
-    """One episode: a held-out problem's initial state, rolled out with one seed."""
-
-    episode_index: int
-    seed: int
-    sim_state: np.ndarray
-    record_video: bool
+from optimus_policy.evaluation.episode import EpisodeResult, RolloutJob
 
 
 class Runner(Protocol):
+    """An agent and its env, rolling out one job after another."""
+
     def run(self, job: RolloutJob) -> EpisodeResult: ...
 
     def close(self) -> None: ...
 
 
-@dataclass(frozen=True)
-class PolicyRunnerSpec:
-    """What a worker needs to build the policy, its processors and the env (picklable)."""
+class RunnerSpec(Protocol):
+    """How to build a :class:`Runner`; picklable, so that spawned workers can build one."""
 
-    checkpoint: Path
-    device: str | None
-    overrides: ActingOverrides
-    env_id: str
-    env_kwargs: dict = field(default_factory=dict)
-    render: bool = False
-
-    def build(self) -> Runner:
-        from optimus_policy.checkpoints import load_policy
-        from optimus_policy.evaluation.cli import make_env
-
-        loaded = load_policy(self.checkpoint, self.device, self.overrides)
-        return PolicyRunner(loaded, make_env(self.env_id, self.env_kwargs, self.render))
-
-
-@dataclass
-class PolicyRunner:
-    loaded: LoadedPolicy
-    env: gym.Env
-
-    def run(self, job: RolloutJob) -> EpisodeResult:
-        return run_policy_episode(
-            self.env,
-            self.loaded.policy,
-            self.loaded.preprocessor,
-            self.loaded.postprocessor,
-            job.sim_state,
-            job.seed,
-            job.episode_index,
-            job.record_video,
-        )
-
-    def close(self) -> None:
-        self.env.close()
-
-
-@dataclass(frozen=True)
-class ExpertRunnerSpec:
-    """What a worker needs to build the TAMP expert on a state-only env (picklable)."""
-
-    env_id: str
-    env_kwargs: dict = field(default_factory=dict)
-    render: bool = False
-
-    def build(self) -> Runner:
-        from optimus_policy.evaluation.cli import make_env
-        from optimus_tamp.execution.expert import TampExpert
-
-        return ExpertRunner(TampExpert(make_env(self.env_id, self.env_kwargs, self.render)))
-
-
-@dataclass
-class ExpertRunner:
-    expert: TampExpert
-
-    def run(self, job: RolloutJob) -> EpisodeResult:
-        return run_expert_episode(
-            self.expert, job.sim_state, job.seed, job.episode_index, job.record_video
-        )
-
-    def close(self) -> None:
-        self.expert.close()
+    def build(self) -> Runner: ...
 
 
 def run_jobs(
-    spec: PolicyRunnerSpec | ExpertRunnerSpec,
+    spec: RunnerSpec,
     jobs: Sequence[RolloutJob],
     workers: int,
     threads_per_worker: int,
@@ -170,7 +91,7 @@ def run_jobs(
 
 
 def _run_share(
-    spec: PolicyRunnerSpec | ExpertRunnerSpec,
+    spec: RunnerSpec,
     jobs: list[RolloutJob],
     threads: int,
     progress,
