@@ -65,7 +65,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from optimus_policy.train import DEFAULT_SEED
+from optimus_policy.train import DEFAULT_SEED, TrainConfig, default_num_workers
 
 HERE = Path(__file__).parent
 RESULTS, DATA, RUNS = HERE / "results", HERE / "data", HERE / "runs"
@@ -99,10 +99,10 @@ class Recipe:
         parts += [] if self.dtype in (None, "float32") else [self.dtype]
         return "".join(f"_{p}" for p in parts)
 
-    def policy_flags(self) -> list[str]:
-        """LeRobot ``--policy.*`` flags for the fields that have no ``optimus train`` flag."""
-        flags = [] if self.gmm_min_std is None else [f"--policy.gmm_min_std={self.gmm_min_std}"]
-        return flags + ([] if self.ema_decay is None else [f"--policy.ema_decay={self.ema_decay}"])
+    def policy_options(self) -> dict[str, float]:
+        """The policy config fields that :class:`TrainConfig` has no field of its own for."""
+        options = {} if self.gmm_min_std is None else {"gmm_min_std": self.gmm_min_std}
+        return options | ({} if self.ema_decay is None else {"ema_decay": self.ema_decay})
 
 
 def dataset(
@@ -166,7 +166,7 @@ def train(
     all_steps: bool = False,
 ) -> Path:
     from optimus_policy.checkpoints import checkpoint_step, last_checkpoint
-    from optimus_policy.train import main as train_main
+    from optimus_policy.train import train as train_policy
 
     head, tail = run_name_parts(kind, root, preset, recipe, all_steps)
     run = (RUNS / f"{head}{steps}{tail}").resolve()
@@ -174,52 +174,34 @@ def train(
     if checkpoint is not None and checkpoint_step(checkpoint) >= steps:
         return run
     if checkpoint is not None:  # a killed run: go on from its last checkpoint
-        if train_main(["--dataset", str(root), "--out", str(run), "--resume"]) != 0:
-            raise RuntimeError(f"Resuming {run} failed; see its log above.")
+        train_policy(TrainConfig(out=run, resume=True))
         return run
     if (shorter := longest_shorter_run(head, tail, steps)) is not None:
         print(f"Continuing {shorter.name} to {steps} steps in {run.name}.", flush=True)
-        command = ["--dataset", str(root), "--continue-from", str(shorter), "--out", str(run)]
-        if train_main([*command, "--steps", str(steps)]) != 0:
-            raise RuntimeError(f"Continuing {shorter} into {run} failed; see its log above.")
+        train_policy(TrainConfig(out=run, continue_from=shorter, steps=steps))
         return run
-    command = [
-        "--dataset",
-        str(root),
-        "--repo-id",
-        "optimus/Stack-v0",
-        "--policy",
-        kind,
-        "--preset",
-        preset,
-        "--steps",
-        str(steps),
-        "--log-freq",
-        "1000",
-        "--save-freq",
-        str(min(steps, SAVE_FREQ)),
-        "--out",
-        str(run),
-    ]
-    if device:
-        command += ["--device", device]
-    if preset == "lowdim" and device in (None, "cpu"):
-        command += ["--num-workers", "1"]  # leaves the other core to the trainer (README)
-    command += ["--batch-size", str(recipe.batch_size)]
-    if recipe.decay_steps is not None:
-        command += ["--decay-steps", str(recipe.decay_steps)]
-    if recipe.lr is not None:
-        command += ["--lr", str(recipe.lr)]
-    if recipe.seed is not None:
-        command += ["--seed", str(recipe.seed)]
-    if recipe.dtype is not None:
-        command += ["--dtype", recipe.dtype]
-    # LeRobot flags: optimus train passes what follows "--" through.
-    lerobot_flags = recipe.policy_flags()
-    lerobot_flags += ["--policy.supervise_all_steps=true"] if all_steps else []
-    command += ["--", *lerobot_flags] if lerobot_flags else []
-    if train_main(command) != 0:
-        raise RuntimeError(f"Training {kind} failed; see its log above.")
+    # One loader worker for lowdim on the CPU leaves the other core to the trainer (README).
+    lowdim_on_cpu = preset == "lowdim" and device in (None, "cpu")
+    config = TrainConfig(
+        out=run,
+        dataset=root,
+        repo_id="optimus/Stack-v0",
+        policy_type=kind,
+        preset=preset,
+        steps=steps,
+        log_freq=1000,
+        save_freq=min(steps, SAVE_FREQ),
+        device=device,
+        num_workers=1 if lowdim_on_cpu else default_num_workers(),
+        batch_size=recipe.batch_size,
+        decay_steps=recipe.decay_steps,
+        lr=recipe.lr,
+        seed=DEFAULT_SEED if recipe.seed is None else recipe.seed,
+        dtype=recipe.dtype,
+        policy_options=recipe.policy_options()
+        | ({"supervise_all_steps": True} if all_steps else {}),
+    )
+    train_policy(config)  # raises TrainingError, after lerobot-train's log, if it fails
     return run
 
 
@@ -321,13 +303,19 @@ def evaluate_cached(
 
 def select_checkpoint(run: Path, root: Path, args: argparse.Namespace, device: str | None) -> Path:
     """``optimus-select`` on ``run``: the problems after the ``args.episodes`` scored here."""
-    from optimus_policy.selection import build_parser, select
+    from optimus_policy.selection import SelectConfig, select
 
-    argv = ["--run", str(run), "--dataset", str(root), "--episodes", str(args.select)]
-    argv += ["--skip", str(args.episodes), "--from-step", str(args.select_from_step)]
-    argv += ["--device", device] if device else []
-    select(build_parser().parse_args(argv))
-    return run / "selected" / "pretrained_model"
+    config = SelectConfig(
+        run=run,
+        dataset=root,
+        episodes=args.select,
+        skip=args.episodes,
+        from_step=args.select_from_step,
+        device=device,
+    )
+    result = select(config)
+    print(result.table)
+    return result.selected
 
 
 def copy_selection(run: Path, out: Path, kind: str) -> None:

@@ -55,8 +55,10 @@ def test_quickstart_refuses_a_non_positive_episode_count(tmp_path):
 
 def test_the_paper_recipe_is_the_paper_s_and_refuses_recipe_flags(tmp_path):
     from optimus_cli.quickstart import TrainingRecipe
+    from optimus_policy.train import TrainConfig
 
-    assert TrainingRecipe.paper().train_flags() == ["--batch-size", "16"]
+    run = {"out": tmp_path / "train", "dataset": tmp_path / "dataset", "steps": 2}
+    assert TrainingRecipe.paper().train_config(**run) == TrainConfig(batch_size=16, **run)
     argv = ["quickstart", "--out", str(tmp_path), "--paper-recipe", "--batch-size", "64"]
     with pytest.raises(SystemExit, match="drop --batch-size or drop --paper-recipe"):
         optimus_main(argv)

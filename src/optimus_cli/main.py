@@ -35,26 +35,26 @@ def _datagen(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from optimus_policy.train import run
+    from optimus_policy.cli.train import run
 
     return run(args, args.lerobot_flags)
 
 
 def _eval(args: argparse.Namespace) -> int:
     from optimus_cli.expert import TampExpertBaseline
-    from optimus_policy.evaluation.cli import run
+    from optimus_policy.cli.evaluate import run
 
     return run(args, (TampExpertBaseline(),) if args.expert else ())
 
 
 def _average(args: argparse.Namespace) -> int:
-    from optimus_policy.averaging import run
+    from optimus_policy.cli.average import run
 
     return run(args)
 
 
 def _select(args: argparse.Namespace) -> int:
-    from optimus_policy.selection import run
+    from optimus_policy.cli.select import run
 
     return run(args)
 
@@ -84,25 +84,25 @@ def build_parser() -> argparse.ArgumentParser:
     build_datagen_parser(datagen)
     datagen.set_defaults(handler=_datagen)
 
-    from optimus_policy.train import build_parser as build_train_parser
+    from optimus_policy.cli.train import build_parser as build_train_parser
 
     train = commands.add_parser("train", help="Train a policy with lerobot-train.")
     build_train_parser(train)
     train.set_defaults(handler=_train)
 
-    from optimus_policy.evaluation.cli import build_parser as build_eval_parser
+    from optimus_policy.cli.evaluate import build_parser as build_eval_parser
 
     evaluation = commands.add_parser("eval", help="Evaluate on held-out TAMP problems.")
     build_eval_parser(evaluation)
     evaluation.set_defaults(handler=_eval)
 
-    from optimus_policy.averaging import build_parser as build_average_parser
+    from optimus_policy.cli.average import build_parser as build_average_parser
 
     average = commands.add_parser("average", help="Average the weights of a run's checkpoints.")
     build_average_parser(average)
     average.set_defaults(handler=_average)
 
-    from optimus_policy.selection import build_parser as build_select_parser
+    from optimus_policy.cli.select import build_parser as build_select_parser
 
     select = commands.add_parser(
         "select", help="Pick a run's checkpoint by rollouts on validation problems of its own."
@@ -122,7 +122,12 @@ def main(argv: list[str] | None = None) -> int:
     args.lerobot_flags = argv[split + 1 :]
     if args.lerobot_flags and args.command != "train":
         parser.error(f"only `optimus train` takes flags after --, not `optimus {args.command}`.")
-    return args.handler(args)
+    from optimus_policy.errors import OptimusPolicyError
+
+    try:
+        return args.handler(args)
+    except OptimusPolicyError as error:  # it names the problem and the fix; no traceback
+        raise SystemExit(str(error)) from error
 
 
 if __name__ == "__main__":

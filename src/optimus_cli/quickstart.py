@@ -10,17 +10,18 @@
    CPU recipe (:class:`TrainingRecipe`): batch 64 under bf16 autocast where the device
    runs bf16 natively, a 2e-4 learning rate decayed to a tenth over the run, the GMM
    scale floor at 0.01 (the paper's is 1e-4) and acting with an EMA of the weights
-   (0.9999). On 1000 Stack demos it averaged 91.2% (EMA 92.7%) over five 24K-step runs,
-   against 83.6% (78.9%) for batch 16 in float32 with the same floor and EMA in as much
-   time (``benchmarks/results/stack_policy_experiments.md``). Each setting has its flag, and
-   ``--paper-recipe`` trains the paper's recipe instead;
-4. ``optimus-eval`` of the policy and of the TAMP expert on the dataset's validation
+   (0.9999). On the CPU it reaches a higher success in the same training time than the
+   paper's batch 16 in float32 (``benchmarks/policy_success.py`` measures both recipes).
+   Each setting has its flag, and ``--paper-recipe`` trains the paper's recipe instead;
+4. an evaluation of the policy and of the TAMP expert on the dataset's validation
    problems (``eval/``; the first ``--eval-episodes`` of them when given), ending in one
    table, and the wall time of each phase (also in ``timings.json``).
 
-The defaults fit in the 30-minute budget on two CPU cores (15.1 minutes on the README's
-host, where the policy solved 50% of the held-out problems against 13.3% for the
-earlier batch-16 float32 default on the same data); the same command scales up with
+Each phase is a library call (``optimus_tamp`` for the data,
+:func:`optimus_policy.train.train` and :func:`optimus_policy.evaluation.evaluate` with
+:class:`optimus_cli.expert.TampExpertBaseline`), not a command line built here. The
+defaults are sized for the 30-minute budget on two CPU cores (``timings.json`` records
+where a run's time went); the same command scales up with
 ``--num-demos 1000 --steps 100000 --preset 30M --device cuda``.
 """
 
@@ -31,6 +32,10 @@ import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from optimus_policy.train import TrainConfig
 
 DEFAULT_ENV = "Optimus/Stack-v0"
 
@@ -83,11 +88,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 class TrainingRecipe:
     """How the main job trains, beyond the dataset and the step count.
 
-    The default is the CPU recipe of ``benchmarks/results/stack_policy_experiments.md``:
-    batch 64 under bf16 autocast (as fast per step here as the paper's batch 16 in float32),
-    the paper's 1e-4 learning rate scaled by sqrt(4) for the 4x batch and decayed to a
-    tenth over the run, the GMM scale floor at 0.01 and a weight EMA. ``None`` leaves a
-    setting to ``optimus train``, whose defaults are the paper's.
+    The default is the CPU recipe: batch 64 under bf16 autocast (on a CPU with native bf16
+    about as fast per step as the paper's batch 16 in float32; ``benchmarks/
+    train_throughput.py`` measures both), the paper's 1e-4 learning rate scaled by sqrt(4)
+    for the 4x batch and decayed to a tenth over the run, the GMM scale floor at 0.01 and a
+    weight EMA. ``None`` leaves a setting to :class:`optimus_policy.train.TrainConfig`,
+    whose defaults are the paper's.
     """
 
     batch_size: int
@@ -141,21 +147,21 @@ class TrainingRecipe:
             raise SystemExit(f"--ema-decay must be in (0, 1), got {recipe.ema_decay}; try 0.9999.")
         return recipe
 
-    def train_flags(self) -> list[str]:
-        """``optimus train`` flags, then after ``--`` the LeRobot ones it passes through."""
-        flags = ["--batch-size", str(self.batch_size)]
-        if self.lr is not None:
-            flags += ["--lr", str(self.lr)]
-        if self.decay_steps is not None:
-            flags += ["--decay-steps", str(self.decay_steps)]
-        if self.dtype is not None:
-            flags += ["--dtype", self.dtype]
-        lerobot = []
-        if self.gmm_min_std is not None:
-            lerobot.append(f"--policy.gmm_min_std={self.gmm_min_std}")
-        if self.ema_decay is not None:
-            lerobot.append(f"--policy.ema_decay={self.ema_decay}")
-        return flags + (["--", *lerobot] if lerobot else [])
+    def train_config(self, **run) -> TrainConfig:
+        """The :class:`~optimus_policy.train.TrainConfig` of this recipe for ``run``'s
+        dataset, output, steps and the rest."""
+        from optimus_policy.train import TrainConfig
+
+        options = {} if self.gmm_min_std is None else {"gmm_min_std": self.gmm_min_std}
+        options |= {} if self.ema_decay is None else {"ema_decay": self.ema_decay}
+        return TrainConfig(
+            batch_size=self.batch_size,
+            lr=self.lr,
+            decay_steps=self.decay_steps,
+            dtype=self.dtype,
+            policy_options=options,
+            **run,
+        )
 
 
 @dataclass
@@ -243,11 +249,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _train(train: Path, dataset: Path, args: argparse.Namespace, recipe: TrainingRecipe) -> int:
-    """Train, resume an interrupted run from its last checkpoint, or reuse a finished one."""
+    """Train, resume an interrupted run from its last checkpoint, or reuse a finished one;
+    lerobot-train's exit status."""
     import shutil
 
     from optimus_policy.checkpoints import checkpoint_step, last_checkpoint
-    from optimus_policy.train import main as train_main
+    from optimus_policy.errors import TrainingError
+    from optimus_policy.train import TrainConfig
+    from optimus_policy.train import train as train_policy
 
     checkpoint = last_checkpoint(train)
     if checkpoint is not None and checkpoint_step(checkpoint) >= args.steps:
@@ -255,29 +264,26 @@ def _train(train: Path, dataset: Path, args: argparse.Namespace, recipe: Trainin
         return 0
     if checkpoint is not None:
         print(f"Resuming {train} from step {checkpoint_step(checkpoint)}.")
-        return train_main(["--dataset", str(dataset), "--out", str(train), "--resume"])
-    if train.exists():
-        # Killed before its first checkpoint: nothing in it can be resumed.
-        shutil.rmtree(train)
-    command = [
-        "--dataset",
-        str(dataset),
-        "--repo-id",
-        "optimus/Stack-v0",
-        "--preset",
-        args.preset,
-        "--steps",
-        str(args.steps),
-        "--save-freq",
-        str(max(1, min(args.steps, 1000))),
-        "--log-freq",
-        "500",
-        "--out",
-        str(train),
-    ]
-    if args.device:
-        command += ["--device", args.device]
-    return train_main(command + recipe.train_flags())
+        config = TrainConfig(out=train, resume=True)
+    else:
+        if train.exists():
+            # Killed before its first checkpoint: nothing in it can be resumed.
+            shutil.rmtree(train)
+        config = recipe.train_config(
+            out=train,
+            dataset=dataset,
+            repo_id="optimus/Stack-v0",
+            preset=args.preset,
+            steps=args.steps,
+            save_freq=max(1, min(args.steps, 1000)),
+            log_freq=500,
+            device=args.device,
+        )
+    try:
+        train_policy(config)
+    except TrainingError as error:
+        return error.returncode
+    return 0
 
 
 def _validation_count(dataset: Path) -> int:

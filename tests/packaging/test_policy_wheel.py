@@ -47,8 +47,9 @@ def test_training_code_never_imports_the_simulator():
         "from optimus_policy.bc_mlp import modeling_bc_mlp\n"
         "from optimus_policy.bc_rnn import modeling_bc_rnn\n"
         "from optimus_policy.bet import modeling_bet\n"
-        "from optimus_policy.evaluation import cli, evaluate\n"
+        "from optimus_policy.evaluation import evaluate\n"
         "from optimus_policy import selection, averaging\n"
+        "from optimus_policy.cli import train, evaluate, select, average\n"
         "bad = [m for m in ('optimus_envs', 'optimus_tamp', 'mujoco') if m in sys.modules]\n"
         "print(bad)\n"
     )

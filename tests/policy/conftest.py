@@ -143,12 +143,19 @@ def tamp_dataset(tmp_path_factory):
 def trained_run(tamp_dataset, tmp_path_factory):
     """A lowdim Transformer-GMM with a weight EMA, trained for two steps and saved after
     each: it rolls out, mostly fails, and its run offers four checkpoints to select from."""
-    from optimus_policy.train import main as train_main
+    from optimus_policy.train import TrainConfig, train
 
     run = tmp_path_factory.mktemp("train") / "run"
-    argv = ["--dataset", str(tamp_dataset), "--preset", "lowdim", "--steps", "2"]
-    argv += ["--save-freq", "1", "--num-workers", "0", "--out", str(run)]
-    assert train_main([*argv, "--", "--policy.ema_decay=0.9"]) == 0
+    config = TrainConfig(
+        out=run,
+        dataset=tamp_dataset,
+        preset="lowdim",
+        steps=2,
+        save_freq=1,
+        num_workers=0,
+        policy_options={"ema_decay": 0.9},
+    )
+    assert train(config).step == 2
     return run
 
 

@@ -62,14 +62,14 @@ def write_dataset(
     return root
 
 
-def train_lowdim_run(tmp_path: Path, *flags: str) -> Path:
-    """Two ``optimus train`` steps of the lowdim Transformer-GMM on a fresh 3-episode
-    dataset, on the CPU; ``flags`` go after the defaults (``--`` then LeRobot's)."""
-    from optimus_policy.train import main as train_main
+def train_lowdim_run(tmp_path: Path, **config) -> Path:
+    """Two training steps of the lowdim Transformer-GMM on a fresh 3-episode dataset, on
+    the CPU, as the library call ``train(TrainConfig)``; ``config`` adds or replaces fields."""
+    from optimus_policy.train import TrainConfig, train
 
     data = write_dataset(tmp_path / "data", episodes=3, length=16)
     run = tmp_path / "run"
-    argv = ["--dataset", str(data), "--repo-id", "test/synthetic", "--out", str(run)]
-    argv += ["--preset", "lowdim", "--steps", "2", "--num-workers", "0", "--device", "cpu"]
-    assert train_main([*argv, *flags]) == 0
+    defaults = {"repo_id": "test/synthetic", "preset": "lowdim", "steps": 2, "num_workers": 0}
+    result = train(TrainConfig(out=run, dataset=data, device="cpu", **(defaults | config)))
+    assert result.out == run and result.step == config.get("steps", 2)
     return run

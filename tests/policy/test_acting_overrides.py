@@ -7,10 +7,10 @@ import torch
 
 from optimus_policy.acting import ActingOverrides
 from optimus_policy.checkpoints import load_policy
+from optimus_policy.cli.evaluate import build_parser
 from optimus_policy.common.cpu_features import bf16_convolutions_supported
 from optimus_policy.common.packed_trunk import packing_supported
 from optimus_policy.common.processor import make_optimus_pre_post_processors
-from optimus_policy.evaluation.cli import build_parser
 
 from .conftest import make_policy
 

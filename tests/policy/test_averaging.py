@@ -1,4 +1,5 @@
-"""``optimus-average``: a policy from the mean of a run's checkpoint weights."""
+"""Checkpoint averaging (``optimus-average``, and ``average(AverageConfig)`` as a library
+call): a policy from the mean of a run's checkpoint weights."""
 
 import json
 
@@ -6,7 +7,8 @@ import pytest
 import torch
 from safetensors.torch import load_file, save_file
 
-from optimus_policy.averaging import average_checkpoints
+from optimus_policy.averaging import AverageConfig, average, average_checkpoints
+from optimus_policy.errors import ConfigError
 
 from .conftest import make_policy
 from .synthetic import train_lowdim_run
@@ -24,7 +26,7 @@ def test_a_real_run_averages_into_a_loadable_policy(tmp_path):
     from optimus_cli.main import main as optimus_main
     from optimus_policy.checkpoints import load_policy
 
-    run = train_lowdim_run(tmp_path, "--save-freq", "1")
+    run = train_lowdim_run(tmp_path, save_freq=1)
     assert optimus_main(["average", "--run", str(run), "--last", "2"]) == 0
     out = run / "averaged" / "last2" / "pretrained_model"
     sources = [run / "checkpoints" / s / "pretrained_model" for s in ("000001", "000002")]
@@ -41,6 +43,27 @@ def test_a_real_run_averages_into_a_loadable_policy(tmp_path):
     preprocessor = loaded.preprocessor
     assert preprocessor is not None
     assert torch.equal(dict(policy.state_dict())[moved[0]], averaged[moved[0]])
+
+    # The library call: the same checkpoints, named one by one, give the same average.
+    steps = [run / "checkpoints" / s for s in ("000001", "000002")]
+    result = average(AverageConfig(checkpoints=tuple(steps), out=tmp_path / "again"))
+    assert result.checkpoints == steps and result.out == tmp_path / "again"
+    again = load_file(result.out / "model.safetensors")
+    assert all(torch.equal(again[k], averaged[k]) for k in averaged)
+
+
+@pytest.mark.parametrize(
+    ("fields", "match"),
+    [
+        ({}, "pass exactly one of them"),
+        ({"run": "run", "checkpoints": ("a", "b")}, "pass exactly one of them"),
+        ({"run": "run", "last": 1}, "--last must be at least 2"),
+        ({"checkpoints": ("a", "b")}, "--checkpoints needs --out"),
+    ],
+)
+def test_an_average_config_that_cannot_work_is_refused_naming_the_fix(fields, match):
+    with pytest.raises(ConfigError, match=match):
+        AverageConfig(**fields)
 
 
 def test_checkpoints_of_different_models_are_refused(tmp_path):

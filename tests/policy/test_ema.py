@@ -136,7 +136,7 @@ def test_lerobot_train_saves_the_average_and_evaluation_loads_it(tmp_path):
     from optimus_policy.acting import ActingOverrides
     from optimus_policy.checkpoints import load_policy
 
-    run = train_lowdim_run(tmp_path, "--", "--policy.ema_decay=0.9")
+    run = train_lowdim_run(tmp_path, policy_options={"ema_decay": 0.9})
     checkpoint = run / "checkpoints" / "last" / "pretrained_model"
     state = load_file(checkpoint / "model.safetensors")
     assert float(state["ema.updates"]) == 2  # lerobot-train called update() per step

@@ -1,6 +1,6 @@
-"""``optimus-select``: a run's checkpoints scored on validation problems that
-``optimus-eval`` then leaves out, end to end on a tiny TAMP dataset (the ``tamp_dataset``
-and ``trained_run`` fixtures of conftest)."""
+"""Checkpoint selection (``optimus-select``, and ``select(SelectConfig)`` as a library call):
+a run's checkpoints scored on validation problems that evaluation then leaves out, end to
+end on a tiny TAMP dataset (the ``tamp_dataset`` and ``trained_run`` fixtures of conftest)."""
 
 import json
 from pathlib import Path
@@ -8,15 +8,19 @@ from pathlib import Path
 import pytest
 
 from optimus_policy.checkpoints import SELECTION_RECORD
-from optimus_policy.evaluation import cli as eval_cli
+from optimus_policy.cli import evaluate as eval_cli
+from optimus_policy.cli.select import main as select_main
+from optimus_policy.errors import ConfigError
 from optimus_policy.evaluation.problems import validation_problems
 from optimus_policy.selection import (
     Candidate,
     CandidateScore,
+    SelectConfig,
+    SelectResult,
     best,
     candidates,
+    select,
 )
-from optimus_policy.selection import main as select_main
 
 
 def _score(step: int, weights: str, success: float) -> CandidateScore:
@@ -91,28 +95,51 @@ def test_select_then_evaluate_on_the_problems_left_out(tamp_dataset, trained_run
         eval_cli.main([*argv, "--episodes", "1", "--skip", "1", "--out", str(tmp_path / "biased")])
 
 
-def test_a_selection_resumes_from_its_saved_scores(tamp_dataset, trained_run):
+def test_a_selection_resumes_from_its_saved_scores(tamp_dataset, trained_run, tmp_path):
     """A saved score is reused while what it depends on is unchanged: marked by hand, the
-    mark comes back; with another seed the candidate is rolled out again."""
-    common = ["--run", str(trained_run), "--dataset", str(tamp_dataset), "--episodes", "1"]
-    resumed = [*common, "--skip", "1", "--from-step", "2", "--weights", "ema"]
-    assert select_main(resumed) == 0
-    saved = trained_run / "selection" / "candidates" / "000002_ema.json"
+    mark comes back; with another seed the candidate is rolled out again. Through the
+    library call, whose result says what it chose and wrote."""
+    config = SelectConfig(
+        run=trained_run,
+        dataset=tamp_dataset,
+        episodes=1,
+        skip=1,
+        from_step=2,
+        weights="ema",
+        out=tmp_path / "selected",
+    )
+    result = select(config)
+    assert isinstance(result, SelectResult) and len(result.scores) == 1
+    assert (result.chosen.candidate.step, result.chosen.candidate.weights) == (2, "ema")
+    assert result.selected == tmp_path / "selected" / "pretrained_model"
+    assert (result.selected / SELECTION_RECORD).is_file()
+    assert (result.report_dir / "selection.md").read_text() == result.table + "\n"
+    saved = result.report_dir / "candidates" / "000002_ema.json"
     record = json.loads(saved.read_text())
     record["score"]["success_mean"] = 0.125  # no rollout of this policy gives 1/8 on 1 problem
     saved.write_text(json.dumps(record))
 
-    assert select_main(resumed) == 0
-    report = json.loads((trained_run / "selection" / "selection.json").read_text())
-    assert [s["success_mean"] for s in report["scores"]] == [0.125]
-    assert select_main([*resumed, "--seed", "3"]) == 0  # another seed: new rollouts
-    report = json.loads((trained_run / "selection" / "selection.json").read_text())
-    assert [s["success_mean"] for s in report["scores"]] != [0.125]
+    assert select(config).chosen.success_mean == 0.125
+    again = select(SelectConfig(**{**vars(config), "seed": 3}))  # another seed: new rollouts
+    assert again.chosen.success_mean != 0.125
+
+
+@pytest.mark.parametrize(
+    ("fields", "match"),
+    [
+        ({"workers": 0}, "--workers and --seeds must be at least 1"),
+        ({"weights": "average"}, "weights must be 'both', 'ema' or 'training'"),
+        ({"skip": -1}, "skip >= 0"),
+    ],
+)
+def test_a_select_config_that_cannot_work_is_refused_naming_the_fix(fields, match):
+    with pytest.raises(ConfigError, match=match):
+        SelectConfig(run="run", dataset="data", **fields)
 
 
 def test_selection_fails_before_rolling_out_when_the_problems_are_too_few(
     tamp_dataset, trained_run
 ):
     common = ["--run", str(trained_run), "--dataset", str(tamp_dataset)]
-    with pytest.raises(ValueError, match="fewer than the 2 requested after the first 1"):
+    with pytest.raises(SystemExit, match="fewer than the 2 requested after the first 1"):
         select_main([*common, "--episodes", "2", "--skip", "1"])

@@ -1,4 +1,5 @@
-"""Training with LeRobot: overfitting a tiny dataset, and ``lerobot-train`` for every type."""
+"""Training with LeRobot: overfitting a tiny dataset, ``lerobot-train`` for every type, and
+``train(TrainConfig)`` as a library call and through ``optimus-train``/``optimus train``."""
 
 import json
 import os
@@ -12,6 +13,9 @@ from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetad
 from lerobot.policies.factory import make_policy, make_pre_post_processors
 
 from optimus_policy import POLICY_TYPES
+from optimus_policy.checkpoints import checkpoint_step, last_checkpoint
+from optimus_policy.errors import ConfigError, TrainingError
+from optimus_policy.train import TrainConfig, TrainResult, continue_run, train
 from optimus_policy.transformer_gmm.configuration_transformer_gmm import OptimusTransformerGMMConfig
 
 from .synthetic import write_dataset
@@ -108,8 +112,7 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(state_dataset, tmp_
     """``--resume`` continues LeRobot's checkpoint (optimizer and step); the second run goes
     through the umbrella ``optimus train``, which must pass the flags after ``--`` on."""
     from optimus_cli.main import main as optimus_main
-    from optimus_policy.train import checkpoint_step, last_checkpoint
-    from optimus_policy.train import main as train_main
+    from optimus_policy.cli.train import main as train_main
 
     out = tmp_path / "run"
     common = ["--dataset", str(state_dataset), "--repo-id", "test/synthetic", "--out", str(out)]
@@ -137,18 +140,19 @@ def test_a_finished_run_continues_into_a_new_directory_as_one_longer_run(state_d
     3e-4 drift for ``--resume`` in place, and none between the two resumes)."""
     from safetensors.torch import load_file
 
-    from optimus_policy.train import checkpoint_step, continue_run, last_checkpoint
-    from optimus_policy.train import main as train_main
+    def config(out, **fields):
+        common = {"dataset": state_dataset, "repo_id": "test/synthetic", "out": out}
+        run = {"preset": "lowdim", "num_workers": 0, "device": "cpu", "save_freq": 2}
+        return TrainConfig(**common, **run, policy_options={"dropout": 0.0}, **fields)
 
-    def common(out):
-        return ["--dataset", str(state_dataset), "--repo-id", "test/synthetic", "--out", str(out)]
-
-    flags = ["--preset", "lowdim", "--num-workers", "0", "--device", "cpu", "--save-freq", "2"]
-    no_dropout = ["--", "--policy.dropout=0.0"]
     short, longer, straight = tmp_path / "short", tmp_path / "longer", tmp_path / "straight"
-    assert train_main([*common(short), *flags, "--steps", "2", *no_dropout]) == 0
-    assert train_main([*common(longer), "--continue-from", str(short), "--steps", "4"]) == 0
-    assert train_main([*common(straight), *flags, "--steps", "4", *no_dropout]) == 0
+    first = train(config(short, steps=2))
+    assert isinstance(first, TrainResult) and (first.out, first.step) == (short, 2)
+    assert first.checkpoint == last_checkpoint(short)
+    assert "--policy.dropout=0.0" in first.command and "--dataset.episodes=[0,1,2]" in first.command
+    continued = train(TrainConfig(out=longer, continue_from=short, steps=4))
+    assert continued.step == 4 and "--resume=true" in continued.command
+    assert train(config(straight, steps=4)).step == 4
 
     assert sorted(p.name for p in (short / "checkpoints").iterdir()) == ["000002", "last"]
     assert checkpoint_step(last_checkpoint(longer)) == 4
@@ -181,20 +185,74 @@ def test_only_optimus_train_takes_lerobot_flags():
 
 @pytest.mark.parametrize("lr", ["0", "-1e-4", "nan", "inf"])
 def test_a_learning_rate_must_be_positive(lr):
-    from optimus_policy.train import build_parser
+    from optimus_policy.cli.train import build_parser
 
     with pytest.raises(SystemExit):
         build_parser().parse_args(["--dataset", "d", "--out", "o", "--lr", lr])
 
 
 def test_dtype_auto_resolves_to_the_fast_precision_of_the_device(state_dataset, tmp_path):
-    from optimus_policy.train import build_parser, fast_autocast_dtype, lerobot_train_command
+    from optimus_policy.train import fast_autocast_dtype, lerobot_train_command
 
     def dtype_flag(device: str) -> list[str]:
-        argv = ["--dataset", str(state_dataset), "--out", str(tmp_path / "run")]
-        args = build_parser().parse_args([*argv, "--device", device, "--dtype", "auto"])
-        return [flag for flag in lerobot_train_command(args, []) if "policy.dtype" in flag]
+        config = TrainConfig(
+            out=tmp_path / "run", dataset=state_dataset, device=device, dtype="auto"
+        )
+        return [flag for flag in lerobot_train_command(config) if "policy.dtype" in flag]
 
     assert dtype_flag("cuda") == ["--policy.dtype=bfloat16"]
     assert dtype_flag("cpu") == [f"--policy.dtype={fast_autocast_dtype('cpu')}"]
     assert fast_autocast_dtype("cpu") in ("bfloat16", "float32")
+
+
+def test_the_cli_builds_the_config_the_library_takes(state_dataset, tmp_path):
+    """optimus-train's flags, and those after --, map onto TrainConfig's fields."""
+    from optimus_policy.cli.train import build_parser, config_from_args
+
+    argv = ["--dataset", str(state_dataset), "--out", str(tmp_path / "run"), "--preset", "lowdim"]
+    args = build_parser().parse_args([*argv, "--lr", "3e-4", "--policy", "optimus_bc_mlp"])
+    config = config_from_args(args, ["--policy.ema_decay=0.9"])
+    assert (config.preset, config.lr, config.policy_type) == ("lowdim", 3e-4, "optimus_bc_mlp")
+    assert config.lerobot_flags == ("--policy.ema_decay=0.9",)
+    assert config == TrainConfig(
+        out=tmp_path / "run",
+        dataset=state_dataset,
+        preset="lowdim",
+        lr=3e-4,
+        policy_type="optimus_bc_mlp",
+        lerobot_flags=("--policy.ema_decay=0.9",),
+    )
+
+
+@pytest.mark.parametrize(
+    ("fields", "match"),
+    [
+        ({"steps": 0}, "steps must be at least 1"),
+        ({"lr": float("nan")}, "lr must be a positive finite number"),
+        ({"policy_type": "optimus_gpt"}, "Unknown policy type 'optimus_gpt'; choose one of"),
+        ({"preset": "1B"}, "Unknown preset '1B'"),
+        ({"dtype": "float16"}, "dtype must be one of"),
+        ({"save_freq": 0}, "save_freq must be at least 1"),
+        ({"resume": True, "continue_from": "elsewhere"}, "resume and continue_from are exclusive"),
+        ({"dataset": None}, r"A new run needs a dataset \(--dataset\)"),
+    ],
+)
+def test_a_train_config_that_cannot_work_is_refused_naming_the_fix(fields, match, tmp_path):
+    with pytest.raises(ConfigError, match=match):
+        TrainConfig(**({"out": tmp_path / "run", "dataset": tmp_path / "data"} | fields))
+
+
+def test_a_failed_lerobot_train_raises_with_its_exit_status(state_dataset, tmp_path):
+    config = TrainConfig(
+        out=tmp_path / "run",
+        dataset=state_dataset,
+        repo_id="test/synthetic",
+        preset="lowdim",
+        steps=1,
+        num_workers=0,
+        device="cpu",
+        policy_options={"context_length": 0},  # refused by the policy config, in lerobot-train
+    )
+    with pytest.raises(TrainingError, match="lerobot-train exited with status") as failed:
+        train(config)
+    assert failed.value.returncode != 0

@@ -1,15 +1,16 @@
-"""``optimus-average``: one policy from the uniform average of a run's saved checkpoints.
+"""Checkpoint averaging as a library call: :func:`average` of an :class:`AverageConfig`
+writes one policy from the uniform average of a run's saved checkpoints
+(``optimus-average``).
 
-    optimus-average --run outputs/train/stack --last 3 [--out DIR]
-    optimus-average --checkpoints RUN/checkpoints/030000 RUN/checkpoints/040000 --out DIR
+    from optimus_policy.averaging import AverageConfig, average
+    result = average(AverageConfig(run=Path("outputs/train/stack"), last=3))
 
-Why: a Transformer-GMM's rollout success swings widely between checkpoints of one run
-(on Stack, 50 held-out problems, one run: 34% at 15K steps, 16% at 20K, 2% at 25K, 68% at
-40K). Small weight changes flip closed-loop decisions: at 25K the mixture's probability
-of closing the gripper stayed below one half at the grasp, so it never grasped. Averaging
-the weights of several checkpoints along the trajectory (checkpoint averaging, Vaswani et
-al. 2017; stochastic weight averaging, Izmailov et al. 2018) removes much of that noise
-at no training cost (on that run: 60.7% to 76.0% over 3 seeds, last three checkpoints).
+Why: a Transformer-GMM's rollout success swings widely between checkpoints of one run.
+Small weight changes flip closed-loop decisions: a mixture whose probability of closing
+the gripper stays just below one half at the grasp never grasps. Averaging the weights of
+several checkpoints along the trajectory (checkpoint averaging, Vaswani et al. 2017;
+stochastic weight averaging, Izmailov et al. 2018) removes much of that noise at no
+training cost; ``benchmarks/policy_success.py --average-last N`` measures what it gains.
 
 The average is taken in float64 over every floating-point tensor of ``model.safetensors``;
 any other tensor (integer buffers) must be equal in all checkpoints. The checkpoints must
@@ -22,10 +23,10 @@ load as they load any checkpoint; ``averaged_from.json`` there records its sourc
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from optimus_policy.checkpoints import (
@@ -106,38 +107,51 @@ def average_checkpoints(checkpoints: Sequence[Path], out: Path) -> Path:
     return out
 
 
-def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
-    parser = parser or argparse.ArgumentParser(
-        prog="optimus-average", description=__doc__.splitlines()[0]
-    )
-    source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument("--run", type=Path, help="a lerobot-train output dir")
-    source.add_argument(
-        "--checkpoints", type=Path, nargs="+", help="checkpoint dirs of one run, newest last"
-    )
-    parser.add_argument("--last", type=int, default=3, help="with --run: how many, newest")
-    parser.add_argument("--out", type=Path, default=None, help="default: RUN/averaged/lastN")
-    return parser
+@dataclass
+class AverageConfig:
+    """What to average: a run's newest ``last`` checkpoints, or the given ``checkpoints``."""
+
+    run: Path | None = None  # a lerobot-train output dir
+    checkpoints: tuple[Path, ...] = ()  # checkpoint dirs of one run, newest last
+    last: int = 3  # with run: how many, newest
+    out: Path | None = None  # the averaged pretrained_model; with run, default RUN/averaged/lastN
+
+    def __post_init__(self) -> None:
+        self.run = None if self.run is None else Path(self.run)
+        self.checkpoints = tuple(Path(c) for c in self.checkpoints)
+        self.out = None if self.out is None else Path(self.out)
+        if (self.run is None) == (not self.checkpoints):
+            raise ConfigError(
+                "Average either a run (--run) or given checkpoints (--checkpoints): pass "
+                "exactly one of them."
+            )
+        if self.run is not None and self.last < 2:
+            raise ConfigError(f"--last must be at least 2, got {self.last}.")
+        if self.checkpoints and self.out is None:
+            raise ConfigError("--checkpoints needs --out: say where the average goes.")
 
 
-def main(argv: list[str] | None = None) -> int:
-    return run(build_parser().parse_args(argv))
+@dataclass(frozen=True)
+class AverageResult:
+    """The checkpoints averaged (oldest first) and the pretrained directory written."""
+
+    checkpoints: list[Path]
+    out: Path
 
 
-def run(args: argparse.Namespace) -> int:
-    """Average what the parsed ``args`` name and say where the result went."""
-    if args.run is not None:
-        if args.last < 2:
-            raise SystemExit("--last must be at least 2.")
-        available = run_checkpoints(args.run)
-        if len(available) < args.last:
-            raise SystemExit(f"{args.run} has {len(available)} checkpoints, not {args.last}.")
-        checkpoints = available[-args.last :]
-        out = args.out or args.run / "averaged" / f"last{args.last}" / "pretrained_model"
+def average(config: AverageConfig) -> AverageResult:
+    """Average what ``config`` names into its ``out``."""
+    if config.run is not None:
+        available = run_checkpoints(config.run)
+        if len(available) < config.last:
+            raise CheckpointError(
+                f"{config.run} has {len(available)} checkpoints, not {config.last}; pass a "
+                "smaller --last or save more often (--save-freq)."
+            )
+        checkpoints = available[-config.last :]
+        out = config.out or config.run / "averaged" / f"last{config.last}" / "pretrained_model"
     else:
-        if args.out is None:
-            raise SystemExit("--checkpoints needs --out.")
-        checkpoints, out = args.checkpoints, args.out
+        assert config.out is not None  # AverageConfig checks it
+        checkpoints, out = list(config.checkpoints), config.out
     average_checkpoints(checkpoints, out)
-    print(f"Averaged {', '.join(str(c) for c in checkpoints)} into {out}")
-    return 0
+    return AverageResult(checkpoints, out)

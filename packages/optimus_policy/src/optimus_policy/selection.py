@@ -1,14 +1,16 @@
-"""``optimus-select``: pick a run's checkpoint by rollouts on validation problems of its own.
+"""Checkpoint selection as a library call: :func:`select` of a :class:`SelectConfig` picks a
+run's checkpoint by rollouts on validation problems of its own (``optimus-select``).
 
-    optimus-select --run outputs/train/stack --dataset data/stack [--episodes 25 --skip 50]
-    optimus-eval --policy outputs/train/stack/selected --dataset data/stack
+    from optimus_policy.selection import SelectConfig, select
+    result = select(SelectConfig(run=Path("outputs/train/stack"), dataset=Path("data/stack")))
+    evaluate(EvalConfig(dataset=Path("data/stack"), policy=result.selected))
 
 Why: a policy's rollout success swings between the checkpoints of one run and between
-its EMA and training weights, more than between evaluation seeds. On Stack (lowdim
-Transformer-GMM, GMM floor 0.01, EMA 0.9999, 50 problems x 3 seeds), one run scored
-84.0% at 40K steps and 98.0% at 60K, another 91.3% and 78.0%. robomimic, on which the
-OPTIMUS code is built, rolls out every saved checkpoint and keeps the best; but the best
-score on the problems it was picked on overstates what the policy does on new ones.
+its EMA and training weights, more than between evaluation seeds
+(``benchmarks/policy_success.py --select`` measures it, with each run's candidate table
+beside its report). robomimic, on which the OPTIMUS code is built, rolls out every saved
+checkpoint and keeps the best; but the best score on the problems it was picked on
+overstates what the policy does on new ones.
 
 So this picks on problems that the final score never sees. ``optimus-eval`` scores the
 first 50 validation episodes by default; this scores each candidate on ``--episodes``
@@ -34,9 +36,7 @@ every candidate's score (the PNG needs matplotlib).
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
 import shutil
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -280,30 +280,74 @@ def plot(scores: list[CandidateScore], chosen: CandidateScore, path: Path) -> bo
     return True
 
 
-def select(args: argparse.Namespace) -> CandidateScore:
-    """Score every candidate of ``args.run``, write the selection and the chosen checkpoint."""
+@dataclass
+class SelectConfig:
+    """Which run to select from, on which problems (``optimus-select``'s flags)."""
+
+    run: Path  # a lerobot-train output dir
+    dataset: Path  # the dataset it was trained on
+    episodes: int = 25  # selection problems
+    skip: int = 50  # validation episodes left to evaluation (its episodes); selection uses later
+    seeds: int = 1
+    seed: int = 0  # the first seed
+    from_step: int = 0  # ignore earlier checkpoints
+    weights: str = "both"  # "both", "ema" or "training"
+    device: str | None = None
+    workers: int = 1  # processes per candidate
+    out: Path | None = None  # the selected checkpoint directory; None: RUN/selected
+
+    def __post_init__(self) -> None:
+        self.run, self.dataset = Path(self.run), Path(self.dataset)
+        self.out = None if self.out is None else Path(self.out)
+        if self.workers < 1 or self.seeds < 1:
+            raise ConfigError(
+                f"--workers and --seeds must be at least 1, got {self.workers} and {self.seeds}."
+            )
+        if self.weights not in ("both", *WEIGHTS):
+            raise ConfigError(f"weights must be 'both', 'ema' or 'training', got {self.weights!r}.")
+        if self.episodes < 1 or self.skip < 0:
+            raise ConfigError(
+                f"Need at least one problem and skip >= 0, got {self.episodes} and "
+                f"{self.skip}; pass --episodes 1 or more and --skip 0 or more."
+            )
+
+    @property
+    def selected_dir(self) -> Path:
+        return self.out or self.run / "selected"
+
+
+@dataclass(frozen=True)
+class SelectResult:
+    """The chosen candidate, every candidate's score, and where they were written."""
+
+    chosen: CandidateScore
+    scores: list[CandidateScore]
+    selected: Path  # the chosen checkpoint's pretrained_model, for evaluate/optimus-eval
+    report_dir: Path  # RUN/selection: selection.json, .md and .png
+    table: str  # selection.md
+    plotted: bool  # False without matplotlib: no selection.png
+
+
+def select(config: SelectConfig) -> SelectResult:
+    """Score every candidate of ``config.run``, write the selection and the chosen checkpoint."""
     from tqdm import tqdm
 
-    if args.workers < 1 or args.seeds < 1:
-        raise ValueError(
-            f"--workers and --seeds must be at least 1, got {args.workers} and {args.seeds}."
-        )
-    run = args.run
-    # Fails now, naming the shortfall, rather than after the first candidate's rollouts.
     from optimus_policy.evaluation.problems import validation_problems
 
-    validation_problems(args.dataset, args.episodes, skip=args.skip)
-    seeds = tuple(range(args.seed, args.seed + args.seeds))
-    limit = episode_limit(args.dataset)
-    problems = SelectionProblems(args.dataset, args.episodes, args.skip, seeds, limit)
-    todo = candidates(run, args.from_step, args.weights)
+    run = config.run
+    # Fails now, naming the shortfall, rather than after the first candidate's rollouts.
+    validation_problems(config.dataset, config.episodes, skip=config.skip)
+    seeds = tuple(range(config.seed, config.seed + config.seeds))
+    limit = episode_limit(config.dataset)
+    problems = SelectionProblems(config.dataset, config.episodes, config.skip, seeds, limit)
+    todo = candidates(run, config.from_step, config.weights)
     results_dir = run / "selection" / "candidates"
     scores = [
-        score(candidate, problems, results_dir, args.device, args.workers)
+        score(candidate, problems, results_dir, config.device, config.workers)
         for candidate in tqdm(todo, desc="select", unit="candidate")
     ]
     chosen = best(scores)
-    out = args.out or run / "selected"
+    out = config.selected_dir
     write_selected(chosen, problems, len(scores), out)
     report_dir = run / "selection"
     table = markdown(scores, chosen, problems)
@@ -315,45 +359,5 @@ def select(args: argparse.Namespace) -> CandidateScore:
         "scores": [s.as_json() for s in scores],
     }
     (report_dir / "selection.json").write_text(json.dumps(report, indent=2))
-    if not plot(scores, chosen, report_dir / "selection.png"):
-        print("matplotlib is not installed: no selection.png (pip install matplotlib).")
-    print(table)
-    print(f"Wrote {out / 'pretrained_model'}; score it with optimus-eval --policy {out}")
-    return chosen
-
-
-def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
-    parser = parser or argparse.ArgumentParser(
-        prog="optimus-select", description=__doc__.splitlines()[0]
-    )
-    parser.add_argument("--run", type=Path, required=True, help="a lerobot-train output dir")
-    parser.add_argument("--dataset", type=Path, required=True, help="the dataset it was trained on")
-    parser.add_argument("--episodes", type=int, default=25, help="selection problems")
-    parser.add_argument(
-        "--skip",
-        type=int,
-        default=50,
-        help="validation episodes left to optimus-eval (its --episodes); selection uses later ones",
-    )
-    parser.add_argument("--seeds", type=int, default=1)
-    parser.add_argument("--seed", type=int, default=0, help="first seed")
-    parser.add_argument("--from-step", type=int, default=0, help="ignore earlier checkpoints")
-    parser.add_argument("--weights", choices=("both", *WEIGHTS), default="both")
-    parser.add_argument("--device", default=None)
-    parser.add_argument("--workers", type=int, default=1, help="processes per candidate")
-    parser.add_argument("--out", type=Path, default=None, help="default: RUN/selected")
-    return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    return run(build_parser().parse_args(argv))
-
-
-def run(args: argparse.Namespace) -> int:
-    select(args)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    plotted = plot(scores, chosen, report_dir / "selection.png")
+    return SelectResult(chosen, scores, out / "pretrained_model", report_dir, table, plotted)
