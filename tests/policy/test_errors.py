@@ -55,3 +55,29 @@ def test_a_missing_dataset_is_caught_as_ours_and_as_file_not_found(tmp_path):
 def test_a_training_error_carries_the_exit_status():
     error = errors.TrainingError("lerobot-train exited with status 3", returncode=3)
     assert error.returncode == 3 and isinstance(error, RuntimeError)
+
+
+def test_the_package_raises_no_bare_builtin_exceptions():
+    """Every ``raise`` of a builtin error goes through a class of the root instead, so that
+    ``except OptimusPolicyError`` catches all of ours; only the commands exit."""
+    import ast
+    import builtins
+    from pathlib import Path
+
+    import optimus_policy
+
+    root = Path(optimus_policy.__file__).parent
+    offenders = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.Raise) or node.exc is None:
+                continue
+            call = node.exc.func if isinstance(node.exc, ast.Call) else node.exc
+            name = call.id if isinstance(call, ast.Name) else None
+            builtin = getattr(builtins, name or "", None)
+            if not (inspect.isclass(builtin) and issubclass(builtin, BaseException)):
+                continue
+            if name == "SystemExit" and path.parent.name == "cli":
+                continue
+            offenders.append(f"{path.relative_to(root)}:{node.lineno} raises {name}")
+    assert offenders == []
