@@ -5,10 +5,10 @@ key per sample. In lerobot 0.6.1 ``DatasetReader._query_hf_dataset`` reads them 
 ``hf_dataset[key][indices]``. Because LeRobot sets a custom transform on the HF dataset,
 ``datasets`` (4.4 and later, 4.8.5 here) turns that into a read of *whole rows*, and
 building the lazy ``Column`` deep-copies the dataset's ``Features`` three times per key.
-On the 1000-demo Stack dataset one lowdim training sample cost 11.4 ms this way, and
-1.3 ms through per-key ``select_columns`` views (a probe; ``benchmarks/train_throughput.py``
-times both on its own dataset). At 11.4 ms a loader worker needs about a whole core to
-keep up with the lowdim update on a 2-core CPU; with the views it needs a fraction of one.
+That makes a lowdim training sample several times dearer than reading per-key
+``select_columns`` views (``benchmarks/train_throughput.py`` times both): enough that a
+loader worker needs about a whole core to keep up with the lowdim update on a 2-core CPU,
+where with the views it needs a fraction of one.
 
 Upstream analysed this in huggingface/lerobot#2895 and fixed it in #4314 (cached per-key
 ``select_columns`` views), merged after 0.6.1 was released. This module is our own

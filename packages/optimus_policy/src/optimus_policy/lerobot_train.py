@@ -5,7 +5,8 @@
 
 It takes exactly ``lerobot-train``'s flags and runs LeRobot's own ``main``; the only
 difference is :func:`~optimus_policy.lerobot_backports.use_column_view_delta_queries`,
-which reads the windowed frames about 9x faster per sample and returns the same data.
+which reads the windowed frames faster per sample and returns the same data
+(``benchmarks/train_throughput.py`` times both readers).
 ``optimus-train`` runs this module; plain ``lerobot-train`` works too, at the stock speed.
 """
 

@@ -3,13 +3,12 @@
 PyTorch runs ``nn.LSTM`` on the CPU through oneDNN's RNN primitive
 (``aten::mkldnn_rnn_layer``). For training batches that is the fast path, but a rollout
 calls the LSTM once per action on a single frame, and there oneDNN costs several times
-the matrix products themselves. On the 2-core AMD EPYC host, one step of BC-RNN's LSTM
-(2 layers, hidden 1000, one thread) took 30-45 ms through ``nn.LSTM``, 7.0 ms with oneDNN
-switched off and 5.8 ms through this function (one-off probes in a slow hour); the
-profile put 99% of the ``nn.LSTM`` step in ``mkldnn_rnn_layer`` (oneDNN's issue #837
-reports its LSTM slow at batch size one too). ``benchmarks/baseline_latency.py`` times
-the two steps side by side. With oneDNN off, a training step at batch 16 x 10 steps got
-1.3x slower, so training keeps ``nn.LSTM``.
+the matrix products themselves: a profile of BC-RNN's LSTM step (2 layers, hidden 1000,
+one thread) put almost all of it in ``mkldnn_rnn_layer`` (oneDNN's issue #837 reports its
+LSTM slow at batch size one too), and this function, or ``nn.LSTM`` with oneDNN switched
+off, steps several times faster. ``benchmarks/baseline_latency.py`` times the two steps
+side by side. With oneDNN off, training batches get slower, so training keeps
+``nn.LSTM``.
 
 Switching oneDNN off around the call (``torch.backends.mkldnn.flags``) would flip a
 process-wide flag under any other thread, so the step is written out instead: PyTorch's

@@ -3,9 +3,9 @@
 Freezing folds the (constant, at evaluation) weights into the compiled graph and packs
 them for oneDNN, which is what made compiling pay off at batch size one on a CPU. The
 packed plans (common/packed_trunk, common/packed_gpt) now do the same in eager mode, so
-on the CPU compiling no longer gains (``benchmarks/results/policy_latency.md``: 9.84 ms
-compiled against 9.83 ms packed for ``30M``) and costs tens of seconds. So it is never on
-by default, and only ``benchmarks/policy_latency.py --compile`` uses
+on the CPU compiling no longer gains over them (``benchmarks/policy_latency.py --compile``
+times both) and the compile itself takes a long time. So it is never on by default, and
+only ``benchmarks/policy_latency.py --compile`` uses
 :func:`compile_rollouts`, as the peer of the packed plans; ``optimus-eval`` has no flag
 for it.
 """

@@ -95,9 +95,9 @@ class OptimusPolicyConfig(PreTrainedConfig):
     # other devices always use the eager trunk.
     pack_cpu_encoders: bool = True
     # The precision of that packed trunk: "bfloat16" runs the two-camera 30M rollout
-    # faster on a CPU with native bf16 (README, Policies), its features within about 1%
-    # of float32's. That shifts every action a little, so float32 (the eager trunk's
-    # outputs to rounding) is the default.
+    # faster on a CPU with native bf16, its features slightly off float32's
+    # (benchmarks/policy_latency.py measures both). That shifts every action a little, so
+    # float32 (the eager trunk's outputs to rounding) is the default.
     cpu_encoder_dtype: str = "float32"
     # Acting on a CPU, the transformer computes the newest position's output only, and on
     # one thread its products run on weights pre-packed for MKL (common/packed_gpt): the

@@ -1,18 +1,16 @@
 """An exponential moving average (EMA) of a policy's weights, which the policy acts with.
 
-Why: a Transformer-GMM's rollout success swings widely between checkpoints of one run
-(on Stack: 34% at 15K steps, 2% at 25K, 68% at 40K), and averaging the last three saved
-checkpoints raised it from 60.7% to 76.0% (``optimus_policy.averaging``). An EMA is the
-continuous form of that average (Polyak and Juditsky 1992; diffusion policy and most
-image generators act with one): after every optimiser step the average moves towards
-the new weights by ``1 - decay``, so it covers the last ``~1 / (1 - decay)`` steps.
+Why: a Transformer-GMM's rollout success swings widely between checkpoints of one run,
+and averaging the last few saved checkpoints removes much of that swing
+(``optimus_policy.averaging``). An EMA is the continuous form of that average (Polyak and
+Juditsky 1992; diffusion policy and most image generators act with one): after every
+optimiser step the average moves towards the new weights by ``1 - decay``, so it covers
+the last ``~1 / (1 - decay)`` steps.
 
-Measured on Stack (lowdim Transformer-GMM, ``gmm_min_std=0.01``, decay 0.9999, one
-run): acting with the average lifted success from 64% to 88% at 10K steps (50 problems,
-one seed), but lowered it from 97.3% to 85.3% at 40K (three seeds). With the paper's
-floor (1e-4) it lifted 6% to 84% at 20K steps but cost 95.3% against 90.0% at 100K.
-Whether it pays depends on where training is, so ``optimus-eval --no-ema`` scores the
-training weights of the same checkpoint.
+Acting with the average can lift a run's success early in training and cost some late
+in it; whether it pays depends on where training is, so ``optimus-eval --no-ema`` scores
+the training weights of the same checkpoint, and ``optimus-select`` tries both.
+``benchmarks/policy_success.py --ema-decay`` measures the two on Stack.
 
 How it fits LeRobot without a custom training loop: ``lerobot-train`` calls
 ``policy.update()`` after every optimiser step, where the policy folds its weights in.

@@ -9,9 +9,9 @@ of averaging modes or adding noise.
 A binary action dimension (the Optimus gripper: ``> 0`` closes) can optionally be decided
 by the whole mixture instead (``vote_dim``): it takes the sign that the mixture makes more
 probable, ``P(a > 0) = sum_k w_k Phi(mu_k / sigma_k)``. Sampling a mode per step lets a
-low-weight mode that disagrees about the gripper open it mid-carry; on Stack, rollouts of
-one checkpoint toggled the gripper 3 to 21 times per episode where the expert toggles it
-twice.
+low-weight mode that disagrees about the gripper open it mid-carry, so rollouts toggle
+the gripper far more often per episode than the expert's twice (evaluation reports the
+gripper changes per episode).
 
 ``most_likely`` replaces the sampled mode by the highest-weight one, so the action no
 longer depends on the random stream at all (with low noise): a mode that carries 10% of

@@ -95,8 +95,8 @@ class PlanCache[Plan]:
 
     def plan(self, module: nn.Module, key: Hashable, build: Callable[[], Plan]) -> Plan:
         """The plan for ``key``, built by ``build`` if missing or if the weights changed."""
-        # Walking the modules costs ~0.2 ms a call; checking the slots found at the last
-        # walk costs a fraction of that, so walk only after a change.
+        # Walking the modules costs far more than checking the slots found at the last
+        # walk, so walk only after a change.
         if self._snapshot is None or not self._snapshot.unchanged():
             self.clear()
             self._snapshot = WeightSnapshot(module)

@@ -10,11 +10,10 @@ At batch size one the products are small (8 rows by 256 columns), and PyTorch's 
 On one CPU thread the plan instead packs each multi-row product's weight once, for its
 row count, into MKL's layout (``mkl::_mkl_reorder_linear_weight``) and multiplies with
 ``mkl::_mkl_linear``: what Inductor's weight freezing emits for a float32 linear with a
-static batch, without the compile. That is where it pays: in a probe on the 2-core AMD
-EPYC (weights streamed from memory, as in a rollout) it ran the 8-row products of the
-256-wide stack 1.0-1.5x faster on one thread, but 0.9-1.0x on two threads, and the
-one-row products of the last layer at 0.3-1.6x. So single-row products, and every product
-on more threads, stay eager; the plan is keyed by the thread count. PyTorch has no public
+static batch, without the compile. That pays for the multi-row products on one thread
+(weights streamed from memory, as in a rollout), but not on two threads, and not reliably
+for the one-row products of the last layer. So single-row products, and every product on
+more threads, stay eager; the plan is keyed by the thread count. PyTorch has no public
 eager API for the packed operators; :func:`mkl_packing_supported` says whether this build
 has them. Outputs match the eager stack to float32 rounding.
 
@@ -23,8 +22,8 @@ on weights rounded to bf16 once, as CPU autocast runs them in training: linears 
 attention in bf16, LayerNorms and the residual stream in float32. MKL's packed operators
 are float32-only, so these products go through ``F.linear`` (oneDNN). A rollout streams
 every weight of the stack once per step, and at 8 rows the products are bound by that
-traffic: in a probe on the 2-core AMD EPYC (AVX-512-BF16), 24 distinct 1024 x 256 products
-on one thread took half the time in bf16 that they took packed in float32.
+traffic, which bf16 weights halve: on a CPU with native bf16 products (AVX-512-BF16) they
+run faster than packed float32 ones.
 
 The plan is only for acting (:func:`~optimus_policy.common.inference_plan.plan_applies`);
 :class:`PackedGPT` rebuilds it whenever a weight changes. ``benchmarks/policy_latency.py``

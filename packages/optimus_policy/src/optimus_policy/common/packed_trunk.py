@@ -9,12 +9,11 @@ time, in eager mode: fold each BatchNorm into its convolution
 (:func:`torch.nn.utils.fusion.fuse_conv_bn_weights`), pre-pack the folded weights for
 the input shape (``mkldnn::_reorder_convolution_weight``), and run every convolution
 through oneDNN with its ReLU, and each block's residual add, fused
-(``mkldnn::_convolution_pointwise``). In a probe on a 2-core AMD EPYC it ran one 76x76
-camera in 6.1 ms against 9.1 ms for the channels_last eager trunk;
-``benchmarks/policy_latency.py`` measures the whole policy both ways.
+(``mkldnn::_convolution_pointwise``). It runs a camera faster than the channels_last
+eager trunk; ``benchmarks/policy_latency.py`` measures the whole policy both ways.
 
 PyTorch has no public eager API for pre-packed oneDNN convolutions (TorchScript's
-``optimize_for_inference`` is deprecated and took 9.3 ms in that probe), so this uses the
+``optimize_for_inference`` is deprecated, and no faster), so this uses the
 ``torch.ops.mkldnn`` operators that Inductor itself emits; :func:`packing_supported`
 says whether this build has them. A float32 plan's outputs match the eager trunk's to
 float32 rounding.
@@ -31,9 +30,10 @@ A plan may also run in bfloat16 (``PackedTrunk(torch.bfloat16)``, the policies'
 way in and the features back to float32 on the way out, and oneDNN accumulates in
 float32. Where the CPU multiplies bf16 natively (AVX-512-BF16 or AMX; common/cpu_features)
 that halves the weights' memory traffic and runs the products on bf16 dot-product
-instructions; the features then differ from float32's by about 1% (relative RMS), which
-is why it is opt-in. oneDNN packs bf16 convolution weights only on CPUs with AVX-512 or
-AVX-NE-CONVERT; elsewhere a bf16 plan is refused when it is made
+instructions; the features then differ slightly from float32's
+(``benchmarks/policy_latency.py`` reports the relative RMS), which is why it is opt-in.
+oneDNN packs bf16 convolution weights only on CPUs with AVX-512 or AVX-NE-CONVERT;
+elsewhere a bf16 plan is refused when it is made
 (:func:`~optimus_policy.common.cpu_features.require_bf16_convolutions`), not at its
 first call.
 """
@@ -103,8 +103,8 @@ class _PackedConv:
     def add_relu_(self, x: torch.Tensor, residual: torch.Tensor) -> torch.Tensor:
         """``relu(conv(x) + residual)`` in one oneDNN call, written into ``residual``.
 
-        In place because the out-of-place form first copies ``residual`` (about 0.15 ms
-        a camera); every residual here is an intermediate of the plan, dead afterwards.
+        In place because the out-of-place form first copies ``residual``, once per block;
+        every residual here is an intermediate of the plan, dead afterwards.
         """
         return torch.ops.mkldnn._convolution_pointwise_.binary(
             residual, x, self.weight, self.bias, *self._geometry(), "add", 1.0, "relu", [], ""

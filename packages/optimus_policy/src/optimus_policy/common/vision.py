@@ -45,9 +45,10 @@ class VisualEncoder(nn.Module):
 
     With ``pack_for_cpu`` (and a PyTorch build with oneDNN), acting on a CPU runs the
     trunk through a :class:`PackedTrunk`: BatchNorm folded into the convolutions and the
-    weights pre-packed, the same features about 1.5x faster at batch size one.
-    ``pack_dtype=torch.bfloat16`` runs that plan in bf16 (faster on CPUs with native bf16,
-    features within about 1% of float32's); training and the eager trunk are unaffected.
+    weights pre-packed: the same features, faster at batch size one
+    (``benchmarks/policy_latency.py`` times both trunks). ``pack_dtype=torch.bfloat16``
+    runs that plan in bf16 (faster on CPUs with native bf16, features slightly off
+    float32's); training and the eager trunk are unaffected.
     """
 
     def __init__(
@@ -82,8 +83,9 @@ class VisualEncoder(nn.Module):
     def train(self, mode: bool = True) -> VisualEncoder:
         """Switch modes; the trunk's weights are channels_last for inference only.
 
-        channels_last runs the two-camera rollout encoders about 25% faster on this CPU
-        (13.5 against 17.9 ms), but the AdamW moments of channels_last weights are
+        channels_last runs the two-camera rollout encoders faster on the CPU (the eager
+        trunk's rows of ``benchmarks/policy_latency.py``), but the AdamW moments of
+        channels_last weights are
         non-contiguous, which LeRobot's safetensors checkpoints refuse: training keeps
         the standard layout. The parameters stay the same objects either way.
         """

@@ -3,10 +3,11 @@
 A policy without cameras steps through matrix products of a few hundred columns at batch
 size one: too small to split between threads. With torch's default of one thread per
 core, each product waits for its slowest thread, and when another job holds a core that
-thread is descheduled. On the 2-core host, beside a training run and another evaluation,
-the ``lowdim`` Transformer-GMM took 48 ms per action (p90 183 ms) on two threads and 19 ms
-(p90 28 ms) on one; alone, 7.1 and 7.3 ms. So its rollouts run on one thread, as
-``optimus train`` trains it; ``OMP_NUM_THREADS``, when set, is kept instead.
+thread is descheduled: beside a training run or another evaluation, two threads act
+several times slower than one, and alone they gain nothing (``benchmarks/
+policy_latency.py`` times ``lowdim`` on one thread and on ``--threads``). So its rollouts
+run on one thread, as ``optimus train`` trains it; ``OMP_NUM_THREADS``, when set, is kept
+instead.
 """
 
 from __future__ import annotations
