@@ -41,10 +41,13 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from optimus_cli.expert import TampExpertBaseline
     from optimus_policy.cli.evaluate import run
 
-    return run(args, (TampExpertBaseline(),) if args.expert else ())
+    if not args.expert:
+        return run(args)
+    from optimus_cli.expert import TampExpertBaseline  # the planner, only when asked for
+
+    return run(args, (TampExpertBaseline(),))
 
 
 def _average(args: argparse.Namespace) -> int:
