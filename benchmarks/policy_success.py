@@ -67,7 +67,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from optimus_policy.train import DEFAULT_SEED
+from optimus_policy.train import DEFAULT_SEED, TrainConfig, default_num_workers
 
 HERE = Path(__file__).parent
 RESULTS, DATA, RUNS = HERE / "results", HERE / "data", HERE / "runs"
@@ -101,10 +101,10 @@ class Recipe:
         parts += [] if self.dtype in (None, "float32") else [self.dtype]
         return "".join(f"_{p}" for p in parts)
 
-    def policy_flags(self) -> list[str]:
-        """LeRobot ``--policy.*`` flags for the fields that have no ``optimus train`` flag."""
-        flags = [] if self.gmm_min_std is None else [f"--policy.gmm_min_std={self.gmm_min_std}"]
-        return flags + ([] if self.ema_decay is None else [f"--policy.ema_decay={self.ema_decay}"])
+    def policy_options(self) -> dict[str, float]:
+        """The policy config fields that :class:`TrainConfig` has no field of its own for."""
+        options = {} if self.gmm_min_std is None else {"gmm_min_std": self.gmm_min_std}
+        return options | ({} if self.ema_decay is None else {"ema_decay": self.ema_decay})
 
 
 def dataset(
@@ -147,7 +147,7 @@ def run_name_parts(
 
 def saved_checkpoint(run: Path, step: int) -> Path:
     """The ``pretrained_model`` that ``run`` saved at ``step``; LeRobot pads the step."""
-    from optimus_policy.averaging import run_checkpoints
+    from optimus_policy.checkpoints import run_checkpoints
 
     saved = {int(c.name): c for c in run_checkpoints(run)}
     if step not in saved:
@@ -167,8 +167,8 @@ def train(
     device: str | None,
     all_steps: bool = False,
 ) -> Path:
-    from optimus_policy.train import checkpoint_step, last_checkpoint
-    from optimus_policy.train import main as train_main
+    from optimus_policy.checkpoints import checkpoint_step, last_checkpoint
+    from optimus_policy.train import train as train_policy
 
     head, tail = run_name_parts(kind, root, preset, recipe, all_steps)
     run = (RUNS / f"{head}{steps}{tail}").resolve()
@@ -176,52 +176,34 @@ def train(
     if checkpoint is not None and checkpoint_step(checkpoint) >= steps:
         return run
     if checkpoint is not None:  # a killed run: go on from its last checkpoint
-        if train_main(["--dataset", str(root), "--out", str(run), "--resume"]) != 0:
-            raise RuntimeError(f"Resuming {run} failed; see its log above.")
+        train_policy(TrainConfig(out=run, resume=True))
         return run
     if (shorter := longest_shorter_run(head, tail, steps)) is not None:
         print(f"Continuing {shorter.name} to {steps} steps in {run.name}.", flush=True)
-        command = ["--dataset", str(root), "--continue-from", str(shorter), "--out", str(run)]
-        if train_main([*command, "--steps", str(steps)]) != 0:
-            raise RuntimeError(f"Continuing {shorter} into {run} failed; see its log above.")
+        train_policy(TrainConfig(out=run, continue_from=shorter, steps=steps))
         return run
-    command = [
-        "--dataset",
-        str(root),
-        "--repo-id",
-        "optimus/Stack-v0",
-        "--policy",
-        kind,
-        "--preset",
-        preset,
-        "--steps",
-        str(steps),
-        "--log-freq",
-        "1000",
-        "--save-freq",
-        str(min(steps, SAVE_FREQ)),
-        "--out",
-        str(run),
-    ]
-    if device:
-        command += ["--device", device]
-    if preset == "lowdim" and device in (None, "cpu"):
-        command += ["--num-workers", "1"]  # leaves the other core to the trainer
-    command += ["--batch-size", str(recipe.batch_size)]
-    if recipe.decay_steps is not None:
-        command += ["--decay-steps", str(recipe.decay_steps)]
-    if recipe.lr is not None:
-        command += ["--lr", str(recipe.lr)]
-    if recipe.seed is not None:
-        command += ["--seed", str(recipe.seed)]
-    if recipe.dtype is not None:
-        command += ["--dtype", recipe.dtype]
-    # LeRobot flags: optimus train passes what follows "--" through.
-    lerobot_flags = recipe.policy_flags()
-    lerobot_flags += ["--policy.supervise_all_steps=true"] if all_steps else []
-    command += ["--", *lerobot_flags] if lerobot_flags else []
-    if train_main(command) != 0:
-        raise RuntimeError(f"Training {kind} failed; see its log above.")
+    # One loader worker for lowdim on the CPU leaves the other core to the trainer.
+    lowdim_on_cpu = preset == "lowdim" and device in (None, "cpu")
+    config = TrainConfig(
+        out=run,
+        dataset=root,
+        repo_id="optimus/Stack-v0",
+        policy_type=kind,
+        preset=preset,
+        steps=steps,
+        log_freq=1000,
+        save_freq=min(steps, SAVE_FREQ),
+        device=device,
+        num_workers=1 if lowdim_on_cpu else default_num_workers(),
+        batch_size=recipe.batch_size,
+        decay_steps=recipe.decay_steps,
+        lr=recipe.lr,
+        seed=DEFAULT_SEED if recipe.seed is None else recipe.seed,
+        dtype=recipe.dtype,
+        policy_options=recipe.policy_options()
+        | ({"supervise_all_steps": True} if all_steps else {}),
+    )
+    train_policy(config)  # raises TrainingError, after lerobot-train's log, if it fails
     return run
 
 
@@ -234,16 +216,25 @@ def evaluate(
     device: str | None,
     gripper_vote: bool = False,
     no_ema: bool = False,
-):
-    from optimus_policy.evaluation.cli import build_parser, evaluate
+) -> list[dict]:
+    """The summaries (as saved) of ``policy`` and, with ``expert``, the TAMP expert beside it."""
+    from dataclasses import asdict
 
-    argv = ["--dataset", str(root), "--episodes", str(episodes), "--seeds", str(seeds)]
-    argv += ["--policy", str(policy)] if policy else []
-    argv += ["--expert"] if expert else []
-    argv += ["--device", device] if device else []
-    argv += ["--gripper-vote"] if gripper_vote else []
-    argv += ["--no-ema"] if no_ema else []
-    return evaluate(build_parser().parse_args(argv))["summaries"]
+    from optimus_cli.expert import TampExpertBaseline
+    from optimus_policy.evaluation import EvalConfig
+    from optimus_policy.evaluation import evaluate as evaluate_policy
+
+    config = EvalConfig(
+        dataset=root,
+        policy=policy,
+        episodes=episodes,
+        seeds=seeds,
+        device=device,
+        gripper_vote=gripper_vote,
+        no_ema=no_ema,
+    )
+    result = evaluate_policy(config, (TampExpertBaseline(),) if expert else ())
+    return [asdict(s) for s in result.summaries]
 
 
 def evaluate_cached(
@@ -271,11 +262,9 @@ def evaluate_cached(
     its last, and its result saved apart from the last's; a checkpoint that
     ``optimus-select`` wrote is saved apart again, keyed by what was selected.
     """
-    import gymnasium as gym
-
-    import optimus_envs  # noqa: F401  (registers the ids gym.spec looks up)
+    from optimus_policy.checkpoints import selection_record
     from optimus_policy.evaluation.problems import dataset_env_kwargs
-    from optimus_policy.selection import selection_record
+    from optimus_policy.sim.envs import episode_limit
 
     selected = selection_record(checkpoint) if checkpoint else None
 
@@ -287,7 +276,7 @@ def evaluate_cached(
         "gripper_vote": gripper_vote,
         "average_last": average_last,
         "no_ema": no_ema,
-        "max_episode_steps": gym.spec(dataset_env_kwargs(root)[0]).max_episode_steps,
+        "max_episode_steps": episode_limit(dataset_env_kwargs(root)[0]),
         "selected": None
         if selected is None
         else {k: selected[k] for k in ("step", "weights", "selection_episodes", "seeds")},
@@ -316,13 +305,19 @@ def evaluate_cached(
 
 def select_checkpoint(run: Path, root: Path, args: argparse.Namespace, device: str | None) -> Path:
     """``optimus-select`` on ``run``: the problems after the ``args.episodes`` scored here."""
-    from optimus_policy.selection import build_parser, select
+    from optimus_policy.selection import SelectConfig, select
 
-    argv = ["--run", str(run), "--dataset", str(root), "--episodes", str(args.select)]
-    argv += ["--skip", str(args.episodes), "--from-step", str(args.select_from_step)]
-    argv += ["--device", device] if device else []
-    select(build_parser().parse_args(argv))
-    return run / "selected" / "pretrained_model"
+    config = SelectConfig(
+        run=run,
+        dataset=root,
+        episodes=args.select,
+        skip=args.episodes,
+        from_step=args.select_from_step,
+        device=device,
+    )
+    result = select(config)
+    print(result.table)
+    return result.selected
 
 
 def copy_selection(run: Path, out: Path, kind: str) -> None:
@@ -336,17 +331,13 @@ def copy_selection(run: Path, out: Path, kind: str) -> None:
 
 def averaged_model(run: Path, last: int) -> Path:
     """The average of ``run``'s last ``last`` checkpoints, made once and then reused."""
-    from optimus_policy.averaging import (
-        RECORD_FILE,
-        average_checkpoints,
-        pretrained_dir,
-        run_checkpoints,
-    )
+    from optimus_policy.averaging import average_checkpoints
+    from optimus_policy.checkpoints import AVERAGING_RECORD, pretrained_dir, run_checkpoints
 
     checkpoints = run_checkpoints(run)[-last:]  # main() skips runs with fewer
     out = run / "averaged" / f"last{last}" / "pretrained_model"
     sources = [str(pretrained_dir(c)) for c in checkpoints]
-    record = out / RECORD_FILE
+    record = out / AVERAGING_RECORD
     if not record.exists() or json.loads(record.read_text()) != sources:
         average_checkpoints(checkpoints, out)
     return out
@@ -358,7 +349,7 @@ def longest_shorter_run(head: str, tail: str, steps: int) -> Path | None:
     Continuing it (``optimus train --continue-from``) trains what a fresh run would, since
     the schedule's length is its own (100K steps) and not the run's, and saves the hours.
     """
-    from optimus_policy.train import checkpoint_step, last_checkpoint
+    from optimus_policy.checkpoints import checkpoint_step, last_checkpoint
 
     pattern = re.compile(re.escape(head) + r"(\d+)" + re.escape(tail))
     found = []
@@ -373,7 +364,7 @@ def longest_shorter_run(head: str, tail: str, steps: int) -> Path | None:
 
 def training_record(run: Path, checkpoint: Path | None = None) -> dict:
     """What the run's last checkpoint (or ``checkpoint``) says: steps, batch, schedule."""
-    from optimus_policy.train import checkpoint_step, last_checkpoint
+    from optimus_policy.checkpoints import checkpoint_step, last_checkpoint
 
     chosen = checkpoint or last_checkpoint(run)
     if chosen is None:
@@ -557,7 +548,7 @@ def main() -> int:
         steps = args.steps if kind == POLICIES[0] else args.baseline_steps
         checkpoint = None
         if kind == POLICIES[0] and args.at_step is not None:
-            from optimus_policy.train import last_checkpoint
+            from optimus_policy.checkpoints import last_checkpoint
 
             head, tail = run_name_parts(kind, root, args.preset, recipe, all_steps)
             run = (None if all_steps else given.get(kind)) or RUNS / f"{head}{steps}{tail}"
@@ -573,7 +564,7 @@ def main() -> int:
         training[kind + (" (all steps)" if all_steps else "")] = record
         averages: tuple[int | None, ...] = (None,)
         if args.average_last:
-            from optimus_policy.averaging import run_checkpoints
+            from optimus_policy.checkpoints import run_checkpoints
 
             if len(run_checkpoints(run)) >= args.average_last:
                 averages += (args.average_last,)

@@ -1,4 +1,5 @@
-"""``optimus-average``: a policy from the mean of a run's checkpoint weights."""
+"""Checkpoint averaging (``optimus-average``, and ``average(AverageConfig)`` as a library
+call): a policy from the mean of a run's checkpoint weights."""
 
 import json
 
@@ -6,7 +7,8 @@ import pytest
 import torch
 from safetensors.torch import load_file, save_file
 
-from optimus_policy.averaging import average_checkpoints
+from optimus_policy.averaging import AverageConfig, average, average_checkpoints
+from optimus_policy.errors import ConfigError
 
 from .conftest import make_policy
 from .synthetic import train_lowdim_run
@@ -22,9 +24,9 @@ def _saved(tmp_path, name, seed, **overrides):
 def test_a_real_run_averages_into_a_loadable_policy(tmp_path):
     """Two checkpoints of one lerobot-train run, averaged through ``optimus average``."""
     from optimus_cli.main import main as optimus_main
-    from optimus_policy.evaluation.cli import load_policy
+    from optimus_policy.checkpoints import load_policy
 
-    run = train_lowdim_run(tmp_path, "--save-freq", "1")
+    run = train_lowdim_run(tmp_path, save_freq=1)
     assert optimus_main(["average", "--run", str(run), "--last", "2"]) == 0
     out = run / "averaged" / "last2" / "pretrained_model"
     sources = [run / "checkpoints" / s / "pretrained_model" for s in ("000001", "000002")]
@@ -36,9 +38,32 @@ def test_a_real_run_averages_into_a_loadable_policy(tmp_path):
     assert moved  # a training step changed the weights, so the average is a new model
     for key in moved:
         torch.testing.assert_close(averaged[key], (first[key] + second[key]) / 2)
-    policy, preprocessor, _, _ = load_policy(out, "cpu")
+    loaded = load_policy(out, "cpu")
+    policy = loaded.policy
+    preprocessor = loaded.preprocessor
     assert preprocessor is not None
     assert torch.equal(dict(policy.state_dict())[moved[0]], averaged[moved[0]])
+
+    # The library call: the same checkpoints, named one by one, give the same average.
+    steps = [run / "checkpoints" / s for s in ("000001", "000002")]
+    result = average(AverageConfig(checkpoints=tuple(steps), out=tmp_path / "again"))
+    assert result.checkpoints == steps and result.out == tmp_path / "again"
+    again = load_file(result.out / "model.safetensors")
+    assert all(torch.equal(again[k], averaged[k]) for k in averaged)
+
+
+@pytest.mark.parametrize(
+    ("fields", "match"),
+    [
+        ({}, "pass exactly one of them"),
+        ({"run": "run", "checkpoints": ("a", "b")}, "pass exactly one of them"),
+        ({"run": "run", "last": 1}, "--last must be at least 2"),
+        ({"checkpoints": ("a", "b")}, "--checkpoints needs --out"),
+    ],
+)
+def test_an_average_config_that_cannot_work_is_refused_naming_the_fix(fields, match):
+    with pytest.raises(ConfigError, match=match):
+        AverageConfig(**fields)
 
 
 def test_checkpoints_of_different_models_are_refused(tmp_path):
@@ -62,5 +87,5 @@ def test_one_checkpoint_or_a_missing_model_fails_clearly(tmp_path):
     one = _saved(tmp_path, "a", 0)
     with pytest.raises(ValueError, match="at least two"):
         average_checkpoints([one], tmp_path / "out")
-    with pytest.raises(FileNotFoundError, match=r"No model\.safetensors"):
+    with pytest.raises(FileNotFoundError, match=r"No policy checkpoint at .*nowhere"):
         average_checkpoints([one, tmp_path / "nowhere"], tmp_path / "out")

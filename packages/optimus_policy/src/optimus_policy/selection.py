@@ -1,14 +1,16 @@
-"""``optimus-select``: pick a run's checkpoint by rollouts on validation problems of its own.
+"""Checkpoint selection as a library call: :func:`select` of a :class:`SelectConfig` picks a
+run's checkpoint by rollouts on validation problems of its own (``optimus-select``).
 
-    optimus-select --run outputs/train/stack --dataset data/stack [--episodes 25 --skip 50]
-    optimus-eval --policy outputs/train/stack/selected --dataset data/stack
+    from optimus_policy.selection import SelectConfig, select
+    result = select(SelectConfig(run=Path("outputs/train/stack"), dataset=Path("data/stack")))
+    evaluate(EvalConfig(dataset=Path("data/stack"), policy=result.selected))
 
 Why: a policy's rollout success swings between the checkpoints of one run and between
-its EMA and training weights, more than between evaluation seeds. On Stack (lowdim
-Transformer-GMM, GMM floor 0.01, EMA 0.9999, 50 problems x 3 seeds), one run scored
-84.0% at 40K steps and 98.0% at 60K, another 91.3% and 78.0%. robomimic, on which the
-OPTIMUS code is built, rolls out every saved checkpoint and keeps the best; but the best
-score on the problems it was picked on overstates what the policy does on new ones.
+its EMA and training weights, more than between evaluation seeds
+(``benchmarks/policy_success.py --select`` measures it, with each run's candidate table
+beside its report). robomimic, on which the OPTIMUS code is built, rolls out every saved
+checkpoint and keeps the best; but the best score on the problems it was picked on
+overstates what the policy does on new ones.
 
 So this picks on problems that the final score never sees. ``optimus-eval`` scores the
 first 50 validation episodes by default; this scores each candidate on ``--episodes``
@@ -34,18 +36,23 @@ every candidate's score (the PNG needs matplotlib).
 
 from __future__ import annotations
 
-import argparse
-import hashlib
 import json
-import os
 import shutil
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from optimus_policy.averaging import MODEL_FILE, pretrained_dir, run_checkpoints
-
-RECORD_FILE = "selected_from.json"
-WEIGHTS = ("ema", "training")
+from optimus_policy.checkpoints import (
+    SELECTION_RECORD,
+    STEP_FILE,
+    WEIGHTS,
+    checkpoint_info,
+    copy_checkpoint,
+    pretrained_dir,
+    run_checkpoints,
+    weights_hash,
+)
+from optimus_policy.errors import ConfigError
+from optimus_policy.evaluation import EvalConfig, evaluate
 
 
 @dataclass(frozen=True)
@@ -94,16 +101,15 @@ class CandidateScore:
 def candidates(run: Path, from_step: int = 0, weights: str = "both") -> list[Candidate]:
     """The run's checkpoints at or after ``from_step``, once per set of weights to try."""
     if weights not in ("both", *WEIGHTS):
-        raise ValueError(f"weights must be 'both', 'ema' or 'training', got {weights!r}.")
+        raise ConfigError(f"weights must be 'both', 'ema' or 'training', got {weights!r}.")
     found = []
     for checkpoint in run_checkpoints(run):
         step = int(checkpoint.name)
         if step < from_step:
             continue
-        config = json.loads((pretrained_dir(checkpoint) / "config.json").read_text())
-        has_ema = config.get("ema_decay") is not None
+        has_ema = checkpoint_info(checkpoint).has_ema
         if weights == "ema" and not has_ema:
-            raise ValueError(
+            raise ConfigError(
                 f"{checkpoint} was trained without an EMA of its weights; select with "
                 "--weights training (or both)."
             )
@@ -114,36 +120,23 @@ def candidates(run: Path, from_step: int = 0, weights: str = "both") -> list[Can
             if weights in ("both", kind)
         ]
     if not found:
-        raise ValueError(f"{run} has no checkpoints at or after step {from_step}.")
+        raise ConfigError(
+            f"{run} has no checkpoints at or after step {from_step}; lower --from-step."
+        )
     return found
-
-
-def _weights_hash(checkpoint: Path) -> str:
-    digest = hashlib.sha256()
-    with open(pretrained_dir(checkpoint) / MODEL_FILE, "rb") as file:
-        while block := file.read(1 << 22):
-            digest.update(block)
-    return digest.hexdigest()[:16]
 
 
 def episode_limit(dataset: Path) -> int:
     """The episode limit of the env ``dataset`` was generated in."""
-    import gymnasium as gym
-
-    try:
-        import optimus_envs  # noqa: F401  (registers the ids gym.spec looks up)
-    except ImportError as error:
-        raise SystemExit(
-            "optimus-select rolls out in the simulator: pip install 'optimus-policy[sim]'."
-        ) from error
     from optimus_policy.evaluation.problems import dataset_env_kwargs
+    from optimus_policy.sim.envs import episode_limit as env_episode_limit
 
-    return gym.spec(dataset_env_kwargs(dataset)[0]).max_episode_steps
+    return env_episode_limit(dataset_env_kwargs(dataset)[0])
 
 
 def _result_key(candidate: Candidate, problems: SelectionProblems) -> dict:
     return {
-        "weights_sha256": _weights_hash(candidate.checkpoint),
+        "weights_sha256": weights_hash(pretrained_dir(candidate.checkpoint)),
         "weights": candidate.weights,
         "dataset": str(problems.dataset.resolve()),
         "episodes": problems.episodes,
@@ -160,9 +153,8 @@ def score(
     device: str | None = None,
     workers: int = 1,
 ) -> CandidateScore:
-    """Roll ``candidate`` out on ``problems`` with ``optimus-eval``, or reuse its saved result."""
-    from optimus_policy.evaluation.cli import build_parser, evaluate
-
+    """Roll ``candidate`` out on ``problems`` (:func:`~optimus_policy.evaluation.evaluate`),
+    or reuse its saved result."""
     key = _result_key(candidate, problems)
     path = results_dir / f"{candidate.name}.json"
     if path.is_file():
@@ -170,20 +162,26 @@ def score(
         if saved["key"] == key:
             names = [f.name for f in fields(CandidateScore) if f.name != "candidate"]
             return CandidateScore(candidate, **{name: saved["score"][name] for name in names})
-    argv = ["--policy", str(pretrained_dir(candidate.checkpoint))]
-    argv += ["--dataset", str(problems.dataset), "--episodes", str(problems.episodes)]
-    argv += ["--skip", str(problems.skip), "--seed", str(problems.seeds[0])]
-    argv += ["--seeds", str(len(problems.seeds)), "--workers", str(workers)]
-    argv += ["--device", device] if device else []
-    argv += ["--no-ema"] if candidate.weights == "training" and candidate.has_ema else []
-    report = evaluate(build_parser().parse_args(argv))
-    (summary,) = report["summaries"]
+    config = EvalConfig(
+        dataset=problems.dataset,
+        policy=pretrained_dir(candidate.checkpoint),
+        episodes=problems.episodes,
+        skip=problems.skip,
+        seed=problems.seeds[0],
+        seeds=len(problems.seeds),
+        workers=workers,
+        device=device,
+        no_ema=candidate.weights == "training" and candidate.has_ema,
+    )
+    evaluation = evaluate(config)
+    (summary,) = evaluation.summaries
+    assert evaluation.policy is not None
     result = CandidateScore(
         candidate,
-        success_mean=summary["success_mean"],
-        success_per_seed=summary["success_per_seed"],
-        episode_indices=sorted({r["episode"] for r in report["episode_results"]}),
-        failures=summary["failures"],
+        success_mean=summary.success_mean,
+        success_per_seed=summary.success_per_seed,
+        episode_indices=sorted({r.episode_index for r in evaluation.policy.episodes}),
+        failures=summary.failures,
     )
     results_dir.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"key": key, "score": result.as_json()}, indent=2))
@@ -193,18 +191,11 @@ def score(
 def best(scores: list[CandidateScore]) -> CandidateScore:
     """The highest success; ties to the later step, then to the EMA."""
     if not scores:
-        raise ValueError("No candidates were scored.")
+        raise ConfigError("No candidates were scored; select from a run with checkpoints.")
     return max(
         scores,
         key=lambda s: (s.success_mean, s.candidate.step, s.candidate.weights == "ema"),
     )
-
-
-def _link_or_copy(source: str, destination: str) -> None:
-    try:
-        os.link(source, destination)
-    except OSError:  # another filesystem, or one without hard links
-        shutil.copy2(source, destination)
 
 
 def write_selected(
@@ -212,17 +203,12 @@ def write_selected(
 ) -> Path:
     """Write ``chosen`` as the checkpoint directory ``out``; returns its pretrained_model."""
     source = pretrained_dir(chosen.candidate.checkpoint)
-    step_file = chosen.candidate.checkpoint / "training_state" / "training_step.json"
+    step_file = chosen.candidate.checkpoint / STEP_FILE
     if out.exists():
         shutil.rmtree(out)
-    model = out / "pretrained_model"
-    ignored = shutil.ignore_patterns("config.json", RECORD_FILE)
-    shutil.copytree(source, model, ignore=ignored, copy_function=_link_or_copy)
-    # Written afresh, not through a hard link, so the source checkpoint stays as it was.
-    config = json.loads((source / "config.json").read_text())
-    if chosen.candidate.has_ema:
-        config["act_with_ema"] = chosen.candidate.weights == "ema"
-    (model / "config.json").write_text(json.dumps(config, indent=4))
+    model = copy_checkpoint(
+        source, out / "pretrained_model", act_with_ema=chosen.candidate.weights == "ema"
+    )
     (out / "training_state").mkdir()
     shutil.copy2(step_file, out / "training_state" / step_file.name)
     record = {
@@ -235,14 +221,8 @@ def write_selected(
         "success": chosen.success_mean,
         "candidates": candidates_scored,
     }
-    (model / RECORD_FILE).write_text(json.dumps(record, indent=2))
+    (model / SELECTION_RECORD).write_text(json.dumps(record, indent=2))
     return model
-
-
-def selection_record(checkpoint: Path) -> dict | None:
-    """What ``optimus-select`` recorded in a selected ``pretrained_model``; None otherwise."""
-    path = checkpoint / RECORD_FILE
-    return json.loads(path.read_text()) if path.is_file() else None
 
 
 def markdown(scores: list[CandidateScore], chosen: CandidateScore, problems: SelectionProblems):
@@ -300,30 +280,74 @@ def plot(scores: list[CandidateScore], chosen: CandidateScore, path: Path) -> bo
     return True
 
 
-def select(args: argparse.Namespace) -> CandidateScore:
-    """Score every candidate of ``args.run``, write the selection and the chosen checkpoint."""
+@dataclass
+class SelectConfig:
+    """Which run to select from, on which problems (``optimus-select``'s flags)."""
+
+    run: Path  # a lerobot-train output dir
+    dataset: Path  # the dataset it was trained on
+    episodes: int = 25  # selection problems
+    skip: int = 50  # validation episodes left to evaluation (its episodes); selection uses later
+    seeds: int = 1
+    seed: int = 0  # the first seed
+    from_step: int = 0  # ignore earlier checkpoints
+    weights: str = "both"  # "both", "ema" or "training"
+    device: str | None = None
+    workers: int = 1  # processes per candidate
+    out: Path | None = None  # the selected checkpoint directory; None: RUN/selected
+
+    def __post_init__(self) -> None:
+        self.run, self.dataset = Path(self.run), Path(self.dataset)
+        self.out = None if self.out is None else Path(self.out)
+        if self.workers < 1 or self.seeds < 1:
+            raise ConfigError(
+                f"--workers and --seeds must be at least 1, got {self.workers} and {self.seeds}."
+            )
+        if self.weights not in ("both", *WEIGHTS):
+            raise ConfigError(f"weights must be 'both', 'ema' or 'training', got {self.weights!r}.")
+        if self.episodes < 1 or self.skip < 0:
+            raise ConfigError(
+                f"Need at least one problem and skip >= 0, got {self.episodes} and "
+                f"{self.skip}; pass --episodes 1 or more and --skip 0 or more."
+            )
+
+    @property
+    def selected_dir(self) -> Path:
+        return self.out or self.run / "selected"
+
+
+@dataclass(frozen=True)
+class SelectResult:
+    """The chosen candidate, every candidate's score, and where they were written."""
+
+    chosen: CandidateScore
+    scores: list[CandidateScore]
+    selected: Path  # the chosen checkpoint's pretrained_model, for evaluate/optimus-eval
+    report_dir: Path  # RUN/selection: selection.json, .md and .png
+    table: str  # selection.md
+    plotted: bool  # False without matplotlib: no selection.png
+
+
+def select(config: SelectConfig) -> SelectResult:
+    """Score every candidate of ``config.run``, write the selection and the chosen checkpoint."""
     from tqdm import tqdm
 
-    if args.workers < 1 or args.seeds < 1:
-        raise ValueError(
-            f"--workers and --seeds must be at least 1, got {args.workers} and {args.seeds}."
-        )
-    run = args.run
-    # Fails now, naming the shortfall, rather than after the first candidate's rollouts.
     from optimus_policy.evaluation.problems import validation_problems
 
-    validation_problems(args.dataset, args.episodes, skip=args.skip)
-    seeds = tuple(range(args.seed, args.seed + args.seeds))
-    limit = episode_limit(args.dataset)
-    problems = SelectionProblems(args.dataset, args.episodes, args.skip, seeds, limit)
-    todo = candidates(run, args.from_step, args.weights)
+    run = config.run
+    # Fails now, naming the shortfall, rather than after the first candidate's rollouts.
+    validation_problems(config.dataset, config.episodes, skip=config.skip)
+    seeds = tuple(range(config.seed, config.seed + config.seeds))
+    limit = episode_limit(config.dataset)
+    problems = SelectionProblems(config.dataset, config.episodes, config.skip, seeds, limit)
+    todo = candidates(run, config.from_step, config.weights)
     results_dir = run / "selection" / "candidates"
     scores = [
-        score(candidate, problems, results_dir, args.device, args.workers)
+        score(candidate, problems, results_dir, config.device, config.workers)
         for candidate in tqdm(todo, desc="select", unit="candidate")
     ]
     chosen = best(scores)
-    out = args.out or run / "selected"
+    out = config.selected_dir
     write_selected(chosen, problems, len(scores), out)
     report_dir = run / "selection"
     table = markdown(scores, chosen, problems)
@@ -335,45 +359,5 @@ def select(args: argparse.Namespace) -> CandidateScore:
         "scores": [s.as_json() for s in scores],
     }
     (report_dir / "selection.json").write_text(json.dumps(report, indent=2))
-    if not plot(scores, chosen, report_dir / "selection.png"):
-        print("matplotlib is not installed: no selection.png (pip install matplotlib).")
-    print(table)
-    print(f"Wrote {out / 'pretrained_model'}; score it with optimus-eval --policy {out}")
-    return chosen
-
-
-def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
-    parser = parser or argparse.ArgumentParser(
-        prog="optimus-select", description=__doc__.splitlines()[0]
-    )
-    parser.add_argument("--run", type=Path, required=True, help="a lerobot-train output dir")
-    parser.add_argument("--dataset", type=Path, required=True, help="the dataset it was trained on")
-    parser.add_argument("--episodes", type=int, default=25, help="selection problems")
-    parser.add_argument(
-        "--skip",
-        type=int,
-        default=50,
-        help="validation episodes left to optimus-eval (its --episodes); selection uses later ones",
-    )
-    parser.add_argument("--seeds", type=int, default=1)
-    parser.add_argument("--seed", type=int, default=0, help="first seed")
-    parser.add_argument("--from-step", type=int, default=0, help="ignore earlier checkpoints")
-    parser.add_argument("--weights", choices=("both", *WEIGHTS), default="both")
-    parser.add_argument("--device", default=None)
-    parser.add_argument("--workers", type=int, default=1, help="processes per candidate")
-    parser.add_argument("--out", type=Path, default=None, help="default: RUN/selected")
-    return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    return run(build_parser().parse_args(argv))
-
-
-def run(args: argparse.Namespace) -> int:
-    select(args)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    plotted = plot(scores, chosen, report_dir / "selection.png")
+    return SelectResult(chosen, scores, out / "pretrained_model", report_dir, table, plotted)

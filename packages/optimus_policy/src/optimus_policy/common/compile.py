@@ -3,9 +3,9 @@
 Freezing folds the (constant, at evaluation) weights into the compiled graph and packs
 them for oneDNN, which is what made compiling pay off at batch size one on a CPU. The
 packed plans (common/packed_trunk, common/packed_gpt) now do the same in eager mode, so
-on the CPU compiling no longer gains (``benchmarks/results/policy_latency.md``: 9.84 ms
-compiled against 9.83 ms packed for ``30M``) and costs tens of seconds. So it is never on
-by default, and only ``benchmarks/policy_latency.py --compile`` uses
+on the CPU compiling no longer gains over them (``benchmarks/policy_latency.py --compile``
+times both) and the compile itself takes a long time. So it is never on by default, and
+only ``benchmarks/policy_latency.py --compile`` uses
 :func:`compile_rollouts`, as the peer of the packed plans; ``optimus-eval`` has no flag
 for it.
 """
@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import torch
 
+from optimus_policy.errors import ConfigError
+
 
 def compile_rollouts(policy) -> None:
     """Compile the per-frame encoder and the transformer of a transformer-based policy."""
@@ -21,7 +23,10 @@ def compile_rollouts(policy) -> None:
 
     transformer = getattr(policy, "transformer", None)
     if transformer is None:
-        raise ValueError(f"{type(policy).__name__} has no observation transformer to compile.")
+        raise ConfigError(
+            f"{type(policy).__name__} has no observation transformer to compile; compile "
+            "a Transformer-GMM or BeT policy, or act without compiling."
+        )
     inductor.freezing = True
     policy.eval()
     transformer.tokens = torch.compile(transformer.tokens, dynamic=False)

@@ -1,18 +1,16 @@
 """An exponential moving average (EMA) of a policy's weights, which the policy acts with.
 
-Why: a Transformer-GMM's rollout success swings widely between checkpoints of one run
-(on Stack: 34% at 15K steps, 2% at 25K, 68% at 40K), and averaging the last three saved
-checkpoints raised it from 60.7% to 76.0% (``optimus_policy.averaging``). An EMA is the
-continuous form of that average (Polyak and Juditsky 1992; diffusion policy and most
-image generators act with one): after every optimiser step the average moves towards
-the new weights by ``1 - decay``, so it covers the last ``~1 / (1 - decay)`` steps.
+Why: a Transformer-GMM's rollout success swings widely between checkpoints of one run,
+and averaging the last few saved checkpoints removes much of that swing
+(``optimus_policy.averaging``). An EMA is the continuous form of that average (Polyak and
+Juditsky 1992; diffusion policy and most image generators act with one): after every
+optimiser step the average moves towards the new weights by ``1 - decay``, so it covers
+the last ``~1 / (1 - decay)`` steps.
 
-Measured on Stack (lowdim Transformer-GMM, ``gmm_min_std=0.01``, decay 0.9999, one
-run): acting with the average lifted success from 64% to 88% at 10K steps (50 problems,
-one seed), but lowered it from 97.3% to 85.3% at 40K (three seeds). With the paper's
-floor (1e-4) it lifted 6% to 84% at 20K steps but cost 95.3% against 90.0% at 100K.
-Whether it pays depends on where training is, so ``optimus-eval --no-ema`` scores the
-training weights of the same checkpoint.
+Acting with the average can lift a run's success early in training and cost some late
+in it; whether it pays depends on where training is, so ``optimus-eval --no-ema`` scores
+the training weights of the same checkpoint, and ``optimus-select`` tries both.
+``benchmarks/policy_success.py --ema-decay`` measures the two on Stack.
 
 How it fits LeRobot without a custom training loop: ``lerobot-train`` calls
 ``policy.update()`` after every optimiser step, where the policy folds its weights in.
@@ -38,9 +36,12 @@ import torch
 from torch import nn
 
 from optimus_policy.common.vision import contiguous_state
+from optimus_policy.errors import ConfigError
 
 
-def _buffer_name(parameter_name: str) -> str:
+def buffer_name(parameter_name: str) -> str:
+    """The name of a parameter's average in :class:`WeightEMA` (and under ``ema.`` in a
+    saved state dict): buffer names cannot hold dots."""
     return parameter_name.replace(".", "__")
 
 
@@ -50,12 +51,12 @@ class WeightEMA(nn.Module):
     def __init__(self, parameters: Iterable[tuple[str, nn.Parameter]], decay: float) -> None:
         super().__init__()
         if not 0.0 < decay < 1.0:
-            raise ValueError(f"EMA decay must be in (0, 1), got {decay!r}; try 0.9999.")
+            raise ConfigError(f"EMA decay must be in (0, 1), got {decay!r}; try 0.9999.")
         self.decay = decay
         self.names: list[str] = []
         for name, parameter in parameters:
             self.names.append(name)
-            self.register_buffer(_buffer_name(name), parameter.detach().clone())
+            self.register_buffer(buffer_name(name), parameter.detach().clone())
         # Float (exact up to 16.7M updates), not int: checkpoint averaging averages every
         # float tensor and demands equality of the others, and a count differs between them.
         self.register_buffer("updates", torch.zeros((), dtype=torch.float32))
@@ -64,7 +65,7 @@ class WeightEMA(nn.Module):
         self.register_state_dict_post_hook(contiguous_state)
 
     def averages(self) -> list[torch.Tensor]:
-        return [getattr(self, _buffer_name(name)) for name in self.names]
+        return [getattr(self, buffer_name(name)) for name in self.names]
 
     def current_decay(self) -> float:
         n = float(self.updates)

@@ -20,6 +20,8 @@ from collections.abc import Callable, Hashable
 import torch
 from torch import nn
 
+from optimus_policy.errors import ConfigError
+
 
 def plan_applies(module: nn.Module, inputs: torch.Tensor, weight: torch.Tensor) -> bool:
     """Whether a CPU inference plan of ``module`` may run on ``inputs`` (float32 tensors).
@@ -82,7 +84,7 @@ class PlanCache[Plan]:
 
     def __init__(self, dtype: torch.dtype = torch.float32) -> None:
         if dtype not in self.dtypes:
-            raise ValueError(f"{type(self).__name__} runs in float32 or bfloat16, not {dtype}.")
+            raise ConfigError(f"{type(self).__name__} runs in float32 or bfloat16, not {dtype}.")
         self.dtype = dtype
         self._plans: dict[Hashable, Plan] = {}
         self._snapshot: WeightSnapshot | None = None
@@ -93,8 +95,8 @@ class PlanCache[Plan]:
 
     def plan(self, module: nn.Module, key: Hashable, build: Callable[[], Plan]) -> Plan:
         """The plan for ``key``, built by ``build`` if missing or if the weights changed."""
-        # Walking the modules costs ~0.2 ms a call; checking the slots found at the last
-        # walk costs a fraction of that, so walk only after a change.
+        # Walking the modules costs far more than checking the slots found at the last
+        # walk, so walk only after a change.
         if self._snapshot is None or not self._snapshot.unchanged():
             self.clear()
             self._snapshot = WeightSnapshot(module)

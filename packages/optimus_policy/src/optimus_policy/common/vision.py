@@ -13,6 +13,7 @@ from torch import nn
 
 from optimus_policy.common.inference_plan import plan_applies
 from optimus_policy.common.packed_trunk import PackedTrunk, packing_supported
+from optimus_policy.errors import ConfigError
 
 
 class SpatialSoftmax(nn.Module):
@@ -44,9 +45,10 @@ class VisualEncoder(nn.Module):
 
     With ``pack_for_cpu`` (and a PyTorch build with oneDNN), acting on a CPU runs the
     trunk through a :class:`PackedTrunk`: BatchNorm folded into the convolutions and the
-    weights pre-packed, the same features about 1.5x faster at batch size one.
-    ``pack_dtype=torch.bfloat16`` runs that plan in bf16 (faster on CPUs with native bf16,
-    features within about 1% of float32's); training and the eager trunk are unaffected.
+    weights pre-packed: the same features, faster at batch size one
+    (``benchmarks/policy_latency.py`` times both trunks). ``pack_dtype=torch.bfloat16``
+    runs that plan in bf16 (faster on CPUs with native bf16, features slightly off
+    float32's); training and the eager trunk are unaffected.
     """
 
     def __init__(
@@ -59,7 +61,7 @@ class VisualEncoder(nn.Module):
     ):
         super().__init__()
         if pack_dtype != torch.float32 and not (pack_for_cpu and packing_supported()):
-            raise ValueError(
+            raise ConfigError(
                 f"A {pack_dtype} trunk exists only as the packed CPU plan, which needs "
                 "pack_cpu_encoders and a PyTorch build with oneDNN; leave cpu_encoder_dtype "
                 "at float32."
@@ -81,8 +83,9 @@ class VisualEncoder(nn.Module):
     def train(self, mode: bool = True) -> VisualEncoder:
         """Switch modes; the trunk's weights are channels_last for inference only.
 
-        channels_last runs the two-camera rollout encoders about 25% faster on this CPU
-        (13.5 against 17.9 ms), but the AdamW moments of channels_last weights are
+        channels_last runs the two-camera rollout encoders faster on the CPU (the eager
+        trunk's rows of ``benchmarks/policy_latency.py``), but the AdamW moments of
+        channels_last weights are
         non-contiguous, which LeRobot's safetensors checkpoints refuse: training keeps
         the standard layout. The parameters stay the same objects either way.
         """
@@ -131,7 +134,10 @@ def crop_images(
     """
     height, width = images.shape[-2:]
     if size > min(height, width):
-        raise ValueError(f"Crop {size} is larger than the {height}x{width} images.")
+        raise ConfigError(
+            f"Crop {size} is larger than the {height}x{width} images; set crop_size at most "
+            f"{min(height, width)}, or None for no crop."
+        )
     if size == height and size == width:
         return images
     if not random:
