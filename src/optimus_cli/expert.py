@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from optimus_envs.episode import run_episode
-from optimus_policy.evaluation.episode import EpisodeResult, RolloutJob
+from optimus_policy.episodes import EpisodeResult, RolloutJob
 from optimus_policy.sim.envs import make_env
 from optimus_policy.sim.episodes import FailureAnalysis
 from optimus_tamp.execution.expert import ExpertFailure, TampExpert

@@ -10,9 +10,9 @@ import torch
 
 from optimus_cli.main import main as optimus_main
 from optimus_policy.cli.evaluate import main as eval_main
+from optimus_policy.episodes import EpisodeResult
 from optimus_policy.errors import ConfigError
 from optimus_policy.evaluation import EvalConfig, EvalResult, evaluate
-from optimus_policy.evaluation.episode import EpisodeResult
 from optimus_policy.evaluation.problems import dataset_env_kwargs, validation_problems
 from optimus_policy.evaluation.threads import rollout_threads, rollout_threads_for
 

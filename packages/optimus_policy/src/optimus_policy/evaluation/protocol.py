@@ -33,9 +33,9 @@ from optimus_policy.checkpoints import (
     pretrained_dir,
     selection_record,
 )
+from optimus_policy.episodes import EpisodeResult, RolloutJob
 from optimus_policy.errors import CheckpointError, ConfigError
 from optimus_policy.evaluation.compatibility import check_policy_fits_env
-from optimus_policy.evaluation.episode import EpisodeResult, RolloutJob
 from optimus_policy.evaluation.problems import Problem, dataset_env_kwargs, validation_problems
 from optimus_policy.evaluation.report import Summary, markdown, summarise
 from optimus_policy.evaluation.threads import rollout_threads

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
-from optimus_policy.evaluation.episode import EpisodeResult
+from optimus_policy.episodes import EpisodeResult
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,7 @@ class Summary:
     # None in results saved before evaluations counted them.
     gripper_changes_mean: float | None = None
     # Mean opens per episode while pinching an object away from its goal support
-    # (evaluation.episode.EpisodeResult.opens_away_from_support); None in older results.
+    # (optimus_policy.episodes.EpisodeResult.opens_away_from_support); None in older results.
     opens_away_from_support_mean: float | None = None
 
 

@@ -25,8 +25,8 @@ from typing import Protocol
 import torch
 from tqdm import tqdm
 
+from optimus_policy.episodes import EpisodeResult, RolloutJob
 from optimus_policy.errors import ConfigError
-from optimus_policy.evaluation.episode import EpisodeResult, RolloutJob
 
 
 class Runner(Protocol):

@@ -9,7 +9,7 @@ import gymnasium as gym
 
 import optimus_envs
 from optimus_envs.video import write_mp4
-from optimus_policy.evaluation.episode import EpisodeResult
+from optimus_policy.episodes import EpisodeResult
 
 
 def make_env(env_id: str, kwargs: dict, render: bool = False) -> gym.Env:

@@ -22,7 +22,7 @@ from lerobot.envs.utils import preprocess_observation
 
 from optimus_envs.episode import EpisodeObserver, GripperChanges, run_episode
 from optimus_envs.outcome import OutcomeTracker
-from optimus_policy.evaluation.episode import EpisodeResult, RolloutJob
+from optimus_policy.episodes import EpisodeResult, RolloutJob
 
 if TYPE_CHECKING:
     from optimus_policy.checkpoints import LoadedPolicy

@@ -9,7 +9,7 @@ import gymnasium as gym
 
 from optimus_policy.acting import ActingOverrides
 from optimus_policy.checkpoints import LoadedPolicy, load_policy
-from optimus_policy.evaluation.episode import EpisodeResult, RolloutJob
+from optimus_policy.episodes import EpisodeResult, RolloutJob
 from optimus_policy.sim.envs import make_env
 from optimus_policy.sim.episodes import run_policy_episode
 
