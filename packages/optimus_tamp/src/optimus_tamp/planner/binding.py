@@ -377,7 +377,8 @@ class SkeletonBinder:
                 self.scene.kinematics.base[:3, 3],
                 self.config.binding.side_max_tilt_deg,
             )
-            return ranked[: self.config.binding.max_side_grasp_candidates]
+            # All of them: the pick counts only the ones the arm can reach (below).
+            return ranked
         ranked = rank_grasps(self._grasp_sets[step.obj], pose, reference)
         return ranked[: self.config.binding.max_grasp_candidates]
 
@@ -435,12 +436,16 @@ class SkeletonBinder:
         pose = state.object_poses[obj]
         support = state.supports.get(obj)
         side_support = support if side and support in self.scene.covered else None
+        reachable = 0
         for grasp in self._grasp_options(step, state, values, side):
-            if budget.out_of_time:
+            if budget.out_of_time or reachable >= self.config.binding.max_side_grasp_candidates:
                 return
             path = self._approach(pose @ grasp.tcp_in_object, side_support)
             if path is None:
                 continue
+            # Side grasps come all ranked: deep in a shelf the best-facing ones are often
+            # out of the arm's reach, and only those it can reach count towards the limit.
+            reachable += side
             # Descend with the hand empty, then lift the object off its support.
             world = self.scene.configure(state, path[0])
             if not self._note_blockers(
