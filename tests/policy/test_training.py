@@ -203,6 +203,9 @@ def test_dtype_auto_resolves_to_the_fast_precision_of_the_device(state_dataset, 
     assert dtype_flag("cuda") == ["--policy.dtype=bfloat16"]
     assert dtype_flag("cpu") == [f"--policy.dtype={fast_autocast_dtype('cpu')}"]
     assert fast_autocast_dtype("cpu") in ("bfloat16", "float32")
+    # This workspace has no torchcodec (pyproject overrides it away): PyAV, said up front.
+    config = TrainConfig(out=tmp_path / "run", dataset=state_dataset)
+    assert "--dataset.video_backend=pyav" in lerobot_train_command(config)
 
 
 def test_the_cli_builds_the_config_the_library_takes(state_dataset, tmp_path):
@@ -256,3 +259,32 @@ def test_a_failed_lerobot_train_raises_with_its_exit_status(state_dataset, tmp_p
     with pytest.raises(TrainingError, match="lerobot-train exited with status") as failed:
         train(config)
     assert failed.value.returncode != 0
+
+
+def test_training_decodes_video_with_pyav_where_torchcodec_cannot_load(monkeypatch):
+    """Without a system FFmpeg torchcodec fails to load; LeRobot would log its whole
+    traceback before falling back, so the command names the decoder up front."""
+    import importlib
+    import importlib.machinery
+
+    from optimus_policy import train as training
+
+    real_find_spec, real_import = importlib.util.find_spec, importlib.import_module
+
+    def installed(name, *args, **kwargs):
+        if name == "torchcodec":
+            return importlib.machinery.ModuleSpec("torchcodec", None)
+        return real_find_spec(name, *args, **kwargs)
+
+    def broken(name, *args, **kwargs):
+        if name == "torchcodec":
+            raise OSError("libavutil.so.59: cannot open shared object file")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(importlib.util, "find_spec", installed)
+    monkeypatch.setattr(importlib, "import_module", broken)
+    assert training.video_backend() == "pyav"
+    monkeypatch.setattr(importlib, "import_module", lambda name, *a, **k: object())
+    assert training.video_backend() == "torchcodec"
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a, **k: None)
+    assert training.video_backend() == "pyav"

@@ -67,6 +67,25 @@ def default_device() -> str:
     return "cuda" if torch.cuda.is_available() else "cpu"
 
 
+def video_backend() -> str:
+    """The video decoder for training: torchcodec where it loads, else PyAV.
+
+    torchcodec needs a system FFmpeg; without one, LeRobot's own default logs the loader's
+    whole traceback (about 200 lines) on every start before it falls back to PyAV, which
+    wheels ship with FFmpeg built in. Choosing up front keeps the output clean.
+    """
+    import importlib
+    import importlib.util
+
+    if importlib.util.find_spec("torchcodec") is None:
+        return "pyav"
+    try:
+        importlib.import_module("torchcodec")
+    except (ImportError, OSError, RuntimeError):
+        return "pyav"
+    return "torchcodec"
+
+
 def fast_autocast_dtype(device: str) -> str:
     """The autocast precision that trains fastest on ``device``, for ``dtype="auto"``.
 
@@ -208,6 +227,7 @@ def lerobot_train_command(config: TrainConfig) -> list[str]:
         f"--log_freq={config.log_freq}",
         f"--seed={config.seed}",
         "--wandb.enable=false",
+        f"--dataset.video_backend={video_backend()}",
     ]
     if config.decay_steps is not None:
         command.append(f"--policy.optimizer_decay_steps={config.decay_steps}")
