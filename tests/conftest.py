@@ -31,3 +31,22 @@ def hold_action(env) -> np.ndarray:
     action = np.zeros(env.action_space.shape, np.float32)
     action[-1] = -1.0
     return action
+
+
+@pytest.fixture
+def user_error(capsys):
+    """``with user_error(pattern): main(...)``: the command ended on a user's mistake,
+    with one line on stderr matching ``pattern`` and exit status 2."""
+    import re
+    from contextlib import contextmanager
+
+    @contextmanager
+    def expect(pattern: str):
+        with pytest.raises(SystemExit) as exited:
+            yield
+        assert exited.value.code == 2, exited.value.code
+        error = capsys.readouterr().err
+        assert re.search(pattern, error), error
+        assert "Traceback" not in error
+
+    return expect

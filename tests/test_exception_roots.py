@@ -46,3 +46,11 @@ def test_bad_datagen_settings_are_an_optimus_tamp_error(tmp_path):
 def test_the_expert_failure_is_an_optimus_tamp_error():
     assert issubclass(optimus_tamp.ExpertFailure, optimus_tamp.OptimusTampError)
     assert issubclass(optimus_tamp.ExpertFailure, RuntimeError)
+
+
+def test_a_cli_user_error_is_one_line_and_exit_2(tmp_path, user_error):
+    from optimus_cli.main import main
+
+    missing = tmp_path / "no-dataset"
+    with user_error(r"^optimus-eval: error: No dataset at .*no-dataset; pass the directory"):
+        main(["eval", "--policy", str(tmp_path / "no-run"), "--dataset", str(missing)])

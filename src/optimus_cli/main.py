@@ -125,12 +125,22 @@ def main(argv: list[str] | None = None) -> int:
     args.lerobot_flags = argv[split + 1 :]
     if args.lerobot_flags and args.command != "train":
         parser.error(f"only `optimus train` takes flags after --, not `optimus {args.command}`.")
-    from optimus_policy.errors import OptimusPolicyError
+    from optimus_envs import InvalidInputError, MissingAssetError, UnknownEnvIdError
+    from optimus_policy.errors import OptimusPolicyError, exit_with_error
+    from optimus_tamp.errors import OptimusTampError
 
+    # Our errors name the problem and the fix: one line and exit 2, not a traceback.
+    user_errors = (
+        OptimusPolicyError,
+        OptimusTampError,
+        UnknownEnvIdError,
+        InvalidInputError,
+        MissingAssetError,
+    )
     try:
         return args.handler(args)
-    except OptimusPolicyError as error:  # it names the problem and the fix; no traceback
-        raise SystemExit(str(error)) from error
+    except user_errors as error:
+        exit_with_error(f"optimus {args.command}", error)
 
 
 if __name__ == "__main__":

@@ -301,3 +301,22 @@ def test_robomimic_reads_the_hdf5_with_its_defaults(reference):
     assert sample["obs"]["agent_pos"].shape == (10, 9)
     assert sample["next_obs"]["front_image"].shape[-3:] in ((84, 84, 3), (3, 84, 84))
     assert len(dataset) > 0
+
+
+def test_the_policy_readers_use_the_schema_names():
+    """The policy package installs without the simulator, so its readers keep their own
+    copies of the schema's names; this pins them to optimus_envs.dataset_schema."""
+    import inspect
+
+    from optimus_envs import dataset_schema as schema
+    from optimus_policy import splits
+    from optimus_policy.evaluation import problems
+
+    assert schema.EPISODE_COLUMNS.split == splits.SPLIT_COLUMN
+    assert problems.SIM_STATE_KEY == schema.SIM_STATE_KEY
+    source = inspect.getsource(problems) + inspect.getsource(splits)
+    for column in (schema.EPISODE_COLUMNS.env_id, schema.EPISODE_COLUMNS.env_kwargs):
+        assert f'"{column}"' in source
+    assert f'"{schema.EPISODE_COLUMNS.seed}"' in source
+    for split in (schema.TRAIN_SPLIT, schema.VALIDATION_SPLIT):
+        assert f'"{split}"' in inspect.getsource(splits)

@@ -77,7 +77,7 @@ def test_the_package_raises_no_bare_builtin_exceptions():
             builtin = getattr(builtins, name or "", None)
             if not (inspect.isclass(builtin) and issubclass(builtin, BaseException)):
                 continue
-            if name == "SystemExit" and path.parent.name == "cli":
-                continue
+            if name == "SystemExit" and (path.parent.name == "cli" or path.name == "errors.py"):
+                continue  # the commands, and the exit they share (errors.exit_with_error)
             offenders.append(f"{path.relative_to(root)}:{node.lineno} raises {name}")
     assert offenders == []

@@ -127,7 +127,7 @@ def test_nothing_to_evaluate_and_the_expert_without_the_planner_are_refused(tamp
         eval_main(["--dataset", str(tamp_dataset), "--expert"])
 
 
-def test_worker_processes_give_the_same_results(tamp_dataset, trained_run, tmp_path):
+def test_worker_processes_give_the_same_results(tamp_dataset, trained_run, tmp_path, user_error):
     """The policy only: the expert runs through the same run_jobs, and each pool of
     spawned workers costs tens of seconds of imports in the suite."""
     common = ["--policy", str(trained_run), "--dataset", str(tamp_dataset), "--episodes", "1"]
@@ -143,7 +143,7 @@ def test_worker_processes_give_the_same_results(tamp_dataset, trained_run, tmp_p
     for single, spread in zip(one["summaries"], two["summaries"], strict=True):
         assert spread["success_per_seed"] == single["success_per_seed"]
         assert spread["failures"] == single["failures"]
-    with pytest.raises(SystemExit, match="--workers must be at least 1"):
+    with user_error("--workers must be at least 1"):
         eval_main([*common, "--workers", "0", "--out", str(tmp_path / "none")])
 
 

@@ -55,7 +55,9 @@ def test_a_run_with_an_ema_offers_both_weights_of_every_checkpoint(trained_run):
         candidates(trained_run, from_step=3)
 
 
-def test_select_then_evaluate_on_the_problems_left_out(tamp_dataset, trained_run, tmp_path):
+def test_select_then_evaluate_on_the_problems_left_out(
+    tamp_dataset, trained_run, tmp_path, user_error
+):
     source_config = (
         trained_run / "checkpoints" / "000002" / "pretrained_model" / "config.json"
     ).read_text()
@@ -89,9 +91,7 @@ def test_select_then_evaluate_on_the_problems_left_out(tamp_dataset, trained_run
     assert evaluation["episode_results"][0]["episode"] != selection_episode
     assert evaluation["selected_from"]["step"] == record["step"]
     assert f"selected at step {record['step']}" in evaluation["summaries"][0]["name"]
-    with pytest.raises(
-        SystemExit, match=f"selected on validation episodes \\[{selection_episode}\\]"
-    ):
+    with user_error(f"selected on validation episodes \\[{selection_episode}\\]"):
         eval_cli.main([*argv, "--episodes", "1", "--skip", "1", "--out", str(tmp_path / "biased")])
 
 
@@ -138,8 +138,8 @@ def test_a_select_config_that_cannot_work_is_refused_naming_the_fix(fields, matc
 
 
 def test_selection_fails_before_rolling_out_when_the_problems_are_too_few(
-    tamp_dataset, trained_run
+    tamp_dataset, trained_run, user_error
 ):
     common = ["--run", str(trained_run), "--dataset", str(tamp_dataset)]
-    with pytest.raises(SystemExit, match="fewer than the 2 requested after the first 1"):
+    with user_error("fewer than the 2 requested after the first 1"):
         select_main([*common, "--episodes", "2", "--skip", "1"])

@@ -11,6 +11,10 @@ This module imports nothing, so that any module of the package can raise from it
 
 from __future__ import annotations
 
+import os
+import sys
+from typing import NoReturn
+
 
 class OptimusPolicyError(Exception):
     """The root of every exception that ``optimus_policy`` raises on purpose."""
@@ -70,3 +74,17 @@ class TrainingError(OptimusPolicyError, RuntimeError):
     def __init__(self, message: str, returncode: int) -> None:
         super().__init__(message)
         self.returncode = returncode
+
+
+def exit_with_error(program: str, error: BaseException) -> NoReturn:
+    """End a command on a user's mistake: one line on stderr and exit status 2, as argparse
+    does for a bad command line.
+
+    Our errors' messages name the problem and the fix, so a traceback would only bury
+    them; ``OPTIMUS_TRACEBACK=1`` shows it anyway. Anything else is a bug and keeps its
+    traceback (callers catch only the package's own errors).
+    """
+    if os.environ.get("OPTIMUS_TRACEBACK") == "1":
+        raise error
+    print(f"{program}: error: {error}", file=sys.stderr)
+    raise SystemExit(2) from None

@@ -14,7 +14,7 @@ import argparse
 from pathlib import Path
 
 from optimus_policy.averaging import AverageConfig, average
-from optimus_policy.errors import OptimusPolicyError
+from optimus_policy.errors import OptimusPolicyError, exit_with_error
 
 
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = average(config_from_args(args))
     except OptimusPolicyError as error:
-        raise SystemExit(str(error)) from error
+        exit_with_error("optimus-average", error)
     print(f"Averaged {', '.join(str(c) for c in result.checkpoints)} into {result.out}")
     return 0
 

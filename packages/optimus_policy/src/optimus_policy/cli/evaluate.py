@@ -33,7 +33,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from optimus_policy.errors import OptimusPolicyError
+from optimus_policy.errors import OptimusPolicyError, exit_with_error
 from optimus_policy.evaluation.protocol import CPU_DTYPES, Baseline, EvalConfig, evaluate
 
 EXPERT_NEEDS_OPTIMUS = (
@@ -135,7 +135,7 @@ def run(args: argparse.Namespace, baselines: Sequence[Baseline] = ()) -> int:
     try:
         result = evaluate(config_from_args(args), tuple(baselines))
     except OptimusPolicyError as error:
-        raise SystemExit(str(error)) from error
+        exit_with_error("optimus-eval", error)
     path = result.write(args.out / "eval.json")
     print(result.table)
     print(f"Wrote {path}")

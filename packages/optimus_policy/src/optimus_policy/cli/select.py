@@ -15,7 +15,7 @@ import os
 from pathlib import Path
 
 from optimus_policy.checkpoints import WEIGHTS
-from optimus_policy.errors import OptimusPolicyError
+from optimus_policy.errors import OptimusPolicyError, exit_with_error
 from optimus_policy.selection import SelectConfig, select
 
 
@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = select(config_from_args(args))
     except OptimusPolicyError as error:
-        raise SystemExit(str(error)) from error
+        exit_with_error("optimus-select", error)
     if not result.plotted:
         print("matplotlib is not installed: no selection.png (pip install matplotlib).")
     print(result.table)

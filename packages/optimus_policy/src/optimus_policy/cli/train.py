@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from optimus_policy import POLICY_TYPES
-from optimus_policy.errors import OptimusPolicyError, TrainingError
+from optimus_policy.errors import OptimusPolicyError, TrainingError, exit_with_error
 from optimus_policy.train import (
     DEFAULT_SEED,
     PAPER_BATCH_SIZE,
@@ -121,7 +121,7 @@ def run(args: argparse.Namespace, lerobot_flags: Sequence[str] = ()) -> int:
     except TrainingError as error:
         return error.returncode  # lerobot-train has printed why
     except OptimusPolicyError as error:
-        raise SystemExit(str(error)) from error
+        exit_with_error("optimus-train", error)
     return 0
 
 

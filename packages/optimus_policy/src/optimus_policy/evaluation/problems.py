@@ -15,7 +15,7 @@ import numpy as np
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from optimus_policy.errors import ConfigError, DatasetError
+from optimus_policy.errors import ConfigError, DatasetError, DatasetNotFoundError
 from optimus_policy.splits import episode_splits
 
 SIM_STATE_KEY = "sim_state"
@@ -29,7 +29,17 @@ class Problem:
 
 
 def _episode_table(root: Path):
-    return pq.read_table(sorted((root / "meta" / "episodes").rglob("*.parquet")))
+    if not Path(root).is_dir():
+        raise DatasetNotFoundError(
+            f"No dataset at {root}; pass the directory optimus-datagen --out wrote."
+        )
+    files = sorted((Path(root) / "meta" / "episodes").rglob("*.parquet"))
+    if not files:
+        raise DatasetError(
+            f"{root} is not a LeRobot v3 dataset (no meta/episodes/*.parquet); pass the "
+            "directory optimus-datagen --out wrote, or regenerate it if it was cut short."
+        )
+    return pq.read_table(files)
 
 
 def dataset_env_kwargs(root: Path) -> tuple[str, dict]:
