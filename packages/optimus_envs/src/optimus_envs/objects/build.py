@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from optimus_envs.assets.cache import cache_root
 from optimus_envs.objects.acronym import GraspSet, read_acronym_h5, write_acronym_h5
@@ -147,6 +148,15 @@ def generate_grasps(
     validator = GraspValidator(asset, decomposition, settings.validation)
     transforms, success, widths = [], [], []
     empty_rounds = 0
+    kind = "shelf grasps" if settings.is_shelf else "grasps"
+    # A first use builds this (seconds per object) before an env can act: say so.
+    progress = tqdm(
+        total=settings.target_successes,
+        desc=f"Optimus: validating {asset.name}'s {kind} once (cached)",
+        unit="grasp",
+        leave=False,
+        disable=None,  # only on a terminal
+    )
     while sum(success) < settings.target_successes and len(success) < settings.max_candidates:
         candidates = sample_antipodal_grasps(
             asset.mesh, settings.batch_points, rng, settings.antipodal
@@ -164,8 +174,10 @@ def generate_grasps(
             transforms.append(candidates.transforms[index])
             success.append(1.0 if held else 0.0)
             widths.append(width)
+            progress.update(int(held))
             if sum(success) >= settings.target_successes:
                 break
+    progress.close()
     mode = settings.antipodal.approach_mode
     if not transforms:
         return GraspSet(np.zeros((0, 4, 4)), np.zeros(0), np.zeros(0), mode)

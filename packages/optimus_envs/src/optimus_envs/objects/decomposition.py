@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -81,6 +82,10 @@ def is_convex(mesh: trimesh.Trimesh) -> bool:
 
 def _run_coacd(mesh: trimesh.Trimesh, settings: DecompositionSettings) -> list[np.ndarray]:
     import coacd  # imported lazily: only cold builds need it
+
+    # Seconds to tens of seconds, once per mesh: say what is happening (on a terminal).
+    if sys.stderr.isatty():
+        print("Optimus: decomposing a mesh into convex parts once (CoACD; cached)", file=sys.stderr)
 
     coacd.set_log_level("error")
     result = coacd.run_coacd(
